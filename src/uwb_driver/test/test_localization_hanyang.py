@@ -3,10 +3,13 @@
 """Real DWM1001 data (Hanyang outdoor dataset, LOS trajectory A case 1) against RTK truth.
 
 The anchors sit in a ~1.9 m x 1.7 m x 1.5 m cluster while the tag walks out to ~50 m, so the
-geometry is poor (cross-range and vertical errors grow with distance). The dataset authors'
-own figures (3-D RMSE vs RTK): LS 1.57 m, ESKF 1.34 m. Settings for a walking tag: CV model
-with a small acceleration PSD, range sigma of the data's robust spread, no second-order range
-terms (see ``LocalizerConfig.second_order_range``).
+geometry is poor (cross-range and vertical errors grow with distance).
+
+Scoring follows the dataset authors' own protocol (``data/hanyang_LOS_A1/evaluation.yaml``,
+taken from their ``localization_error_analysis.py``): the tag rides 1 m above the RTK
+reference point and only the far loop of the walk is scored. The first test proves the
+protocol is theirs by recomputing their published LS 1.57 m and ESKF 1.34 m from their own
+estimate files. Figures over the whole walk, and without the 1 m lever arm, are printed too.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import numpy as np
 import pytest
 import yaml
 
-from uwb_driver.localization import LocalizerConfig, run_filter, run_per_epoch_ls
+from uwb_driver.localization import Localizer, LocalizerConfig, run_filter, run_per_epoch_ls
 from uwb_driver.localization.metrics import position_errors
 from uwb_driver.localize_cli import load_anchors, read_ranges_csv
 
@@ -29,28 +32,63 @@ WALKING = LocalizerConfig(
 )
 
 
+def _load_csv(name):
+    a = np.loadtxt(DATA / name, delimiter=',', skiprows=1)
+    return a[:, 0].astype(np.int64), a[:, 1:4]
+
+
 @pytest.fixture(scope='module')
 def hanyang():
     rows = read_ranges_csv(DATA / 'ranges.csv')
     anchors = load_anchors(DATA / 'anchors.yaml')
-    truth = np.loadtxt(DATA / 'truth.csv', delimiter=',', skiprows=1)
+    truth_ns, truth = _load_csv('truth.csv')
     return (anchors, [r[0] for r in rows], [r[2] for r in rows],
-            np.array([r[3] for r in rows]), truth[:, 0].astype(np.int64), truth[:, 1:])
+            np.array([r[3] for r in rows]), truth_ns, truth)
 
 
-def test_ekf_beats_per_epoch_ls_on_real_data(hanyang):
+@pytest.fixture(scope='module')
+def protocol():
+    return yaml.safe_load((DATA / 'evaluation.yaml').read_text())
+
+
+@pytest.fixture(scope='module')
+def dataset_config():
+    return LocalizerConfig.from_mapping(
+        yaml.safe_load((DATA / 'localizer_walking.yaml').read_text()))
+
+
+def score(hanyang, protocol, stamps_ns, positions, *, window=True, lever=True):
+    """3-D/2-D errors under the authors' protocol (or the whole walk / no lever arm)."""
+    *_, truth_ns, truth = hanyang
+    return position_errors(
+        stamps_ns, positions, truth_ns, truth,
+        reference_offset_map_m=(0.0, 0.0, protocol['tag_above_reference_m']) if lever else None,
+        window_ns=(protocol['window_start_ns'], protocol['window_end_ns']) if window else None,
+    )
+
+
+def test_authors_protocol_reproduces_their_published_rmse(hanyang, protocol):
+    published = protocol['published_rmse_m']
+    for name, key in (('authors_ls.csv', 'ls'), ('authors_eskf.csv', 'eskf')):
+        e = score(hanyang, protocol, *_load_csv(name))
+        assert e.rmse_3d_m == pytest.approx(published[f'{key}_3d'], abs=2e-3), name
+        assert e.rmse_2d_m == pytest.approx(published[f'{key}_2d'], abs=2e-3), name
+        # and the protocol matters: without the lever arm their 3-D figure is worse
+        assert score(hanyang, protocol, *_load_csv(name), lever=False).rmse_3d_m > e.rmse_3d_m
+
+
+def test_ekf_beats_per_epoch_ls_on_real_data(hanyang, protocol):
     anchors, stamps, ids, ranges, truth_ns, truth = hanyang
     ls, _ = run_per_epoch_ls(anchors, stamps, ids, ranges, range_sigma_m=0.2,
                              drop_inconsistent=False)
     ekf, diag = run_filter(anchors, stamps, ids, ranges, config=WALKING)
     smo, _ = run_filter(anchors, stamps, ids, ranges, config=WALKING, smooth=True)
-    e_ls = position_errors(ls.stamps_ns, ls.position_map_m, truth_ns, truth)
-    e_ekf = position_errors(ekf.stamps_ns, ekf.position_map_m, truth_ns, truth)
-    e_smo = position_errors(smo.stamps_ns, smo.position_map_m, truth_ns, truth)
-    print(f'\nHanyang LOS A1, 3-D RMSE vs RTK: per-epoch LS {e_ls.rmse_3d_m:.2f} m, '
-          f'EKF {e_ekf.rmse_3d_m:.2f} m, RTS {e_smo.rmse_3d_m:.2f} m '
-          f'(2-D: {e_ls.rmse_2d_m:.2f} / {e_ekf.rmse_2d_m:.2f} / {e_smo.rmse_2d_m:.2f} m); '
-          f'dataset authors: LS 1.57 m, ESKF 1.34 m')
+    e_ls, e_ekf, e_smo = (score(hanyang, protocol, t.stamps_ns, t.position_map_m, window=False)
+                          for t in (ls, ekf, smo))
+    print(f'\nHanyang LOS A1, walking config, whole walk, 3-D RMSE vs RTK (+1 m lever arm): '
+          f'per-epoch LS {e_ls.rmse_3d_m:.2f} m, EKF {e_ekf.rmse_3d_m:.2f} m, '
+          f'RTS {e_smo.rmse_3d_m:.2f} m (2-D: {e_ls.rmse_2d_m:.2f} / {e_ekf.rmse_2d_m:.2f} / '
+          f'{e_smo.rmse_2d_m:.2f} m)')
     assert e_ekf.scored.sum() > 0.9 * len(ekf)
     assert e_ekf.rmse_3d_m < 0.5 * e_ls.rmse_3d_m
     assert e_ekf.rmse_3d_m < 1.5
@@ -59,23 +97,66 @@ def test_ekf_beats_per_epoch_ls_on_real_data(hanyang):
     assert diag.ranges_accepted > 0.95 * len(stamps)
 
 
-def test_vertical_velocity_prior_config_improves_the_walk(hanyang):
-    """The dataset's config file (walking settings + a weak vertical-velocity prior)."""
+def test_dataset_config_meets_the_goal_under_the_authors_protocol(
+        hanyang, protocol, dataset_config):
+    """The dataset's config file: walking settings, vertical-velocity prior, anchor biases."""
     anchors, stamps, ids, ranges, truth_ns, truth = hanyang
-    cfg = LocalizerConfig.from_mapping(
-        yaml.safe_load((DATA / 'localizer_walking.yaml').read_text()))
-    assert cfg.vertical_velocity_sigma_mps > 0 and cfg.replace(
-        vertical_velocity_sigma_mps=0.0, vertical_velocity_tau_s=1.0) == WALKING
+    cfg = dataset_config
+    assert cfg.estimate_anchor_bias and cfg.vertical_velocity_sigma_mps > 0
+    assert cfg.replace(vertical_velocity_sigma_mps=0.0, vertical_velocity_tau_s=1.0,
+                       estimate_anchor_bias=False) == WALKING
+    ekf, diag = run_filter(anchors, stamps, ids, ranges, config=cfg)
+    smo, _ = run_filter(anchors, stamps, ids, ranges, config=cfg, smooth=True)
+    assert diag.resets == {}
+    assert diag.ranges_accepted > 0.95 * len(stamps)
+    e, s = (score(hanyang, protocol, t.stamps_ns, t.position_map_m) for t in (ekf, smo))
+    ew, sw = (score(hanyang, protocol, t.stamps_ns, t.position_map_m, window=False)
+              for t in (ekf, smo))
+    en, sn = (score(hanyang, protocol, t.stamps_ns, t.position_map_m, window=False, lever=False)
+              for t in (ekf, smo))
+    pub = protocol['published_rmse_m']
+    print(f'\nHanyang LOS A1, dataset config, authors\' protocol: EKF 3-D {e.rmse_3d_m:.2f} m '
+          f'(2-D {e.rmse_2d_m:.2f}), RTS {s.rmse_3d_m:.2f} m (2-D {s.rmse_2d_m:.2f}); '
+          f'authors LS {pub["ls_3d"]:.2f}, ESKF {pub["eskf_3d"]:.2f} m. Whole walk: EKF '
+          f'{ew.rmse_3d_m:.2f}, RTS {sw.rmse_3d_m:.2f} m; whole walk without the lever arm: '
+          f'EKF {en.rmse_3d_m:.2f}, RTS {sn.rmse_3d_m:.2f} m')
+    assert e.scored.sum() > 4000
+    assert e.rmse_3d_m <= 1.0
+    assert e.rmse_3d_m < 0.75 * pub['eskf_3d'] and e.rmse_2d_m < 0.85 * pub['eskf_2d']
+    assert s.rmse_3d_m < e.rmse_3d_m and sw.rmse_3d_m < ew.rmse_3d_m
+    assert ew.rmse_3d_m <= 1.0
+    # the estimated per-anchor biases are antenna-delay sized (a few cm), not absorbing metres
+    bias = ekf_biases(anchors, stamps, ids, ranges, cfg)
+    assert set(bias) == set(anchors) and max(abs(b) for b in bias.values()) < 0.15
+
+
+def ekf_biases(anchors, stamps, ids, ranges, cfg):
+    """Per-anchor range biases [m] at the end of the walk."""
+    loc = Localizer(anchors, cfg)
+    for t, a, r in zip(stamps, ids, ranges, strict=True):
+        loc.add_range(int(t), a, float(r))
+    return dict(loc.estimate().anchor_bias_m)
+
+
+def test_each_part_of_the_dataset_config_helps(hanyang, protocol, dataset_config):
+    """Vertical-velocity prior and anchor-bias states: each one improves the track."""
+    anchors, stamps, ids, ranges, truth_ns, truth = hanyang
+    cfg = dataset_config
+    variants = {
+        'walking': WALKING,
+        'vertical_prior': cfg.replace(estimate_anchor_bias=False),
+        'dataset': cfg,
+    }
     out = {}
-    for name, c in (('walking', WALKING), ('vertical_prior', cfg)):
+    for name, c in variants.items():
         for smooth in (False, True):
             tr, diag = run_filter(anchors, stamps, ids, ranges, config=c, smooth=smooth)
-            out[name, smooth] = position_errors(tr.stamps_ns, tr.position_map_m, truth_ns, truth)
             assert diag.resets == {}
-    e, s = out['vertical_prior', False], out['vertical_prior', True]
-    print(f'\nHanyang LOS A1 with the vertical-velocity prior: EKF 3-D {e.rmse_3d_m:.2f} m '
-          f'(2-D {e.rmse_2d_m:.2f}), RTS 3-D {s.rmse_3d_m:.2f} m (2-D {s.rmse_2d_m:.2f})')
-    assert e.rmse_3d_m < out['walking', False].rmse_3d_m - 0.1
-    assert s.rmse_3d_m < out['walking', True].rmse_3d_m
-    assert e.rmse_2d_m < out['walking', False].rmse_2d_m + 0.05
-    assert s.rmse_3d_m < e.rmse_3d_m
+            out[name, smooth] = score(hanyang, protocol, tr.stamps_ns, tr.position_map_m,
+                                      window=False)
+    print('\nHanyang LOS A1, whole walk, 3-D RMSE EKF / RTS: ' + ', '.join(
+        f'{n} {out[n, False].rmse_3d_m:.2f} / {out[n, True].rmse_3d_m:.2f} m' for n in variants))
+    for smooth in (False, True):
+        assert out['vertical_prior', smooth].rmse_3d_m < out['walking', smooth].rmse_3d_m - 0.1
+        assert out['dataset', smooth].rmse_3d_m < out['vertical_prior', smooth].rmse_3d_m - 0.1
+    assert out['dataset', False].rmse_2d_m < out['walking', False].rmse_2d_m

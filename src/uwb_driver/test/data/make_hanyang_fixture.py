@@ -14,6 +14,14 @@ Writes into ``hanyang_LOS_A1/`` beside this script:
   sorted by stamp.
 - ``anchors.yaml``: the anchor positions of the same files (the anchor frame of the dataset).
 - ``truth.csv``: the RTK reference ``stamp_ns,x_m,y_m,z_m`` (8 Hz) from ``trajectory.csv``.
+- ``authors_ls.csv``, ``authors_eskf.csv``: the dataset authors' own LS and ESKF estimates
+  (``LS.csv``, ``ESKF.csv``) as ``stamp_ns,x_m,y_m,z_m``, so that their published RMSE can be
+  recomputed beside ours.
+- ``evaluation.yaml``: the authors' scoring protocol, as their ``localization_error_analysis.py``
+  applies it (facts, not code): the reference ``z`` is raised by 1 m (the tag rides 1 m above
+  the RTK reference point) and only the window from the first reference sample with
+  ``x > 49.3 and y > -5`` to the first one after it with ``x <= 12 and y > 3.4`` is scored.
+  Their published figures (``RMSD_results.txt``) are kept beside it.
 - ``LICENSE``: the dataset's licence.
 
 Usage: ``python make_hanyang_fixture.py [SOURCE_DIR]``.
@@ -66,9 +74,46 @@ def main(argv: list[str]) -> int:
             stamp = int(round(float(rec['timestamp'])))
             out.write(f'{stamp},{float(rec["x"]):.4f},{float(rec["y"]):.4f},'
                       f'{float(rec["z"]):.4f}\n')
+    for name, out_name in (('LS', 'authors_ls.csv'), ('ESKF', 'authors_eskf.csv')):
+        with (src / f'{name}.csv').open(newline='') as fh, (OUT / out_name).open(
+            'w', newline=''
+        ) as out:
+            out.write('stamp_ns,x_m,y_m,z_m\n')
+            for rec in csv.DictReader(fh):
+                out.write(f'{int(rec["timestamp"])},{float(rec["x"]):.4f},'
+                          f'{float(rec["y"]):.4f},{float(rec["z"]):.4f}\n')
+    _write_evaluation(src)
     shutil.copyfile(src / 'LICENSE', OUT / 'LICENSE')
     print(f'{len(rows)} ranges, {len(anchors)} anchors -> {OUT}')
     return 0
+
+
+def _write_evaluation(src: Path) -> None:
+    with (src / 'trajectory.csv').open(newline='') as fh:
+        ref = [(int(round(float(r['timestamp']))), float(r['x']), float(r['y']))
+               for r in csv.DictReader(fh)]
+    start = next(i for i, (_, x, y) in enumerate(ref) if x > 49.3 and y > -5.0)
+    end = next(i for i in range(start, len(ref)) if ref[i][1] <= 12.0 and ref[i][2] > 3.4)
+    published = {}
+    for line in (src / 'RMSD_results.txt').read_text().splitlines():
+        key, _, value = line.partition(':')
+        published[key.strip()] = float(value.split()[0])
+    with (OUT / 'evaluation.yaml').open('w') as fh:
+        fh.write(HEADER)
+        fh.write(
+            '# The dataset authors\' scoring protocol (their localization_error_analysis.py,\n'
+            '# see make_hanyang_fixture.py): reference z + 1 m, scored only inside the window\n'
+            '# from the first reference sample with x > 49.3 and y > -5 to the first one after\n'
+            '# it with x <= 12 and y > 3.4 (the far loop of the walk).\n'
+        )
+        fh.write('tag_above_reference_m: 1.0\n')
+        fh.write(f'window_start_ns: {ref[start][0]}\n')
+        fh.write(f'window_end_ns: {ref[end][0]}\n')
+        fh.write('# their RMSD_results.txt (3-D and 2-D RMSE, m)\n')
+        fh.write('published_rmse_m:\n')
+        for ours, theirs in (('ls_3d', 'LS RMSE'), ('ls_2d', 'LS RMSE_2d'),
+                             ('eskf_3d', 'ESKF RMSE'), ('eskf_2d', 'ESKF RMSE_2d')):
+            fh.write(f'  {ours}: {published[theirs]:.4f}\n')
 
 
 if __name__ == '__main__':

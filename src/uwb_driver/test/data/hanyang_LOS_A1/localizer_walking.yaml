@@ -15,3 +15,8 @@ backward_reset_s: null
 # (gait bob and slopes), correlation 1 s; chosen from that physics, not fitted to this walk.
 vertical_velocity_sigma_mps: 0.1
 vertical_velocity_tau_s: 1.0
+# DWM1001 antenna delays are a per-unit default, not calibrated: each anchor's ranges carry a
+# few-cm bias, and across a 1.7 m baseline 3 cm of differential bias turns the bearing by 1 deg
+# (0.8 m of cross-range error 45 m out). One random-walk bias state per anchor (prior sigma
+# 0.2 m) learns them while the tag is near the cluster, where they are observable.
+estimate_anchor_bias: true
