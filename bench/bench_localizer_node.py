@@ -18,6 +18,10 @@ Three processes per run, over real DDS on loopback (own ``ROS_DOMAIN_ID``):
 * the **probe** (this process) subscribing ``/uwb/pose``, writing the ``CLOCK_MONOTONIC``
   receive time of every pose.
 
+The localizer runs as its executable does (``EventsExecutor``); ``localizer/single`` is the
+same node with ``BOOMERANG_EXECUTOR=single`` (rclpy's ``SingleThreadedExecutor``), for the
+comparison.
+
 Latency of an epoch = probe receive time of its pose - publisher send time of the epoch
 (matched by the pose stamp = the epoch's newest range stamp): two DDS hops plus the node's
 work. Drops = epochs sent - poses received (the localizer publishes one pose per epoch once
@@ -195,7 +199,11 @@ def _measure(target: str, epoch_rate_hz: float, ranges_per_epoch: int, duration_
             {a: tuple(map(float, p)) for a, p in _anchors().items()}))
         argv = [sys.executable, '-m', 'boomerang_bringup.run', 'uwb_driver', 'localizer',
                 '--ros-args', '-p', f'anchors_file:={anchors_file}', '-p', 'input_mode:=ranges']
-    node_proc = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL,
+    node_env = dict(env)
+    node_env.pop('BOOMERANG_EXECUTOR', None)
+    if target == 'localizer/single':
+        node_env['BOOMERANG_EXECUTOR'] = 'single'
+    node_proc = subprocess.Popen(argv, env=node_env, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL, start_new_session=True)
     ros = BackgroundRos(int(env['ROS_DOMAIN_ID']))
     probe = ros.node('bench_probe')
@@ -210,7 +218,7 @@ def _measure(target: str, epoch_rate_hz: float, ranges_per_epoch: int, duration_
             if time.monotonic() > deadline or node_proc.poll() is not None:
                 raise RuntimeError(f'{target}: no /uwb/pose publisher')
             time.sleep(0.01)
-        out = tmp / f'sent_{target}.json'
+        out = tmp / f'sent_{target.replace("/", "_")}.json'
         pub_proc = subprocess.Popen(
             [sys.executable, str(HERE), '--role', 'publisher', '--epoch-rate-hz',
              str(epoch_rate_hz), '--ranges', str(ranges_per_epoch), '--duration-s',
@@ -307,10 +315,10 @@ def main() -> int:
         return 0
     with tempfile.TemporaryDirectory() as tmp:
         for rate, n in cases:
-            for target in ('echo', 'localizer'):
+            for target in ('echo', 'localizer', 'localizer/single'):
                 r = _measure(target, rate, n, a.duration_s, env, Path(tmp))
                 print(f'{rate:5.0f} Hz x {n:2d} ({rate * n:5.0f} ranges/s, {r["epochs"]} epochs, '
-                      f'{r["ranges"]} ranges) {target:<9}: drops {r["drops"]:4d} '
+                      f'{r["ranges"]} ranges) {target:<16}: drops {r["drops"]:4d} '
                       f'({100 * r["drops"] / r["epochs"]:.2f} %), latency p50 '
                       f'{r["p50_ms"]:.2f} ms, p99 {r["p99_ms"]:.2f} ms, max '
                       f'{r["max_ms"]:.1f} ms (publisher {r["late_ms"]:.1f} ms behind schedule)',

@@ -340,6 +340,66 @@ def test_bad_parameter_one_line_exit_1(ros_processes):
     assert lines[0].startswith('localizer: error: ') and 'process_model' in lines[0]
 
 
+def test_bad_executor_override_one_line_exit_1(ros_processes):
+    proc = ros_processes.start(
+        [sys.executable, '-m', 'boomerang_bringup.run', 'uwb_driver', 'localizer'],
+        env={'BOOMERANG_EXECUTOR': 'multi'})
+    assert proc.wait(timeout=30) == 1
+    lines = [ln for ln in ros_processes.output(proc).splitlines() if ln.strip()]
+    assert lines == ["localizer: error: BOOMERANG_EXECUTOR='multi' is not one of single, events"]
+
+
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_executable_tracks_and_stops_cleanly(ros, ros_processes, tmp_path, executor):
+    """The ``localizer`` executable as its own process (EventsExecutor by default, the
+    SingleThreadedExecutor with ``BOOMERANG_EXECUTOR=single``): poses and odometry for every
+    epoch, /diagnostics from its timer, parameter services answering (a run-time change of a
+    start-up parameter is refused as read-only), SIGINT -> exit 0."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    from nav_msgs.msg import Odometry
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    from uwb_interfaces.msg import UwbRangeArray
+
+    anchors, sims = _flights(seed=21, n_throws=1)
+    msgs, truth, _ = _epochs(sims[0])
+    argv = [sys.executable, '-m', 'boomerang_bringup.run', 'uwb_driver', 'localizer',
+            '--ros-args', '-p', f'anchors_file:={_anchors_yaml(tmp_path, anchors)}',
+            '-p', 'input_mode:=ranges', '-p', 'diagnostics_period_s:=0.2']
+    proc = ros_processes.start(argv, env={'BOOMERANG_EXECUTOR': executor})
+    probe = ros.node('probe')
+    poses = Collector(probe, PoseWithCovarianceStamped, '/uwb/pose')
+    odoms = Collector(probe, Odometry, '/uwb/odom')
+    diags = Collector(probe, DiagnosticArray, '/diagnostics')
+    pub = probe.create_publisher(UwbRangeArray, '/uwb/ranges', RELIABLE)
+    ros.wait_for_subscribers(pub, timeout_s=30)
+    ros.wait_for_publishers(probe, '/uwb/pose', timeout_s=30)
+    for i, msg in enumerate(msgs):
+        pub.publish(msg)
+        ros.wait_for(lambda i=i: len(poses.msgs) >= i - IN_FLIGHT, 10, 'poses to keep up')
+    ros.wait_for(lambda: len(poses.msgs) >= len(msgs) - 2 and len(odoms.msgs) >= len(poses.msgs),
+                 10, 'a pose and an odometry per epoch')
+    err, _ = _score(poses.msgs, dict(truth))
+    assert float(np.sqrt(np.mean(err**2))) < 1.0
+    ros.wait_for(lambda: len(diags.msgs) >= 2, 10, '/diagnostics from the timer')
+    client = probe.create_client(SetParameters, '/localizer/set_parameters')
+    assert client.wait_for_service(timeout_sec=10)
+    req = SetParameters.Request(parameters=[Parameter(
+        name='range_sigma_m',
+        value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.15))])
+    fut = client.call_async(req)
+    ros.wait_for(fut.done, 10, 'set_parameters reply')
+    result = fut.result().results[0]
+    assert not result.successful and 'read-only' in result.reason, result
+    assert proc.poll() is None, ros_processes.output(proc)
+    tic = time.monotonic()
+    assert ros_processes.stop(proc) == 0, ros_processes.output(proc)
+    assert time.monotonic() - tic < 5.0
+    assert 'Traceback' not in ros_processes.output(proc)
+
+
 def test_use_sim_time_with_clock(ros, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseWithCovarianceStamped

@@ -16,6 +16,10 @@ Executor choice (measured on this project's machines, see DESIGN.md): the
 ``SingleThreadedExecutor`` handles ~2000 msg/s, enough for a tag at 10-100 Hz and its
 downstream nodes, and is the default. ``rclpy.experimental.EventsExecutor`` handled ~8000 msg/s
 but runs only in the main thread and is still experimental: opt in with ``executor='events'``.
+A node whose latency is part of its spec (the localizer at 1,600 ranges/s) passes
+``executor='events'`` to :func:`run_node_main`; the environment variable
+``BOOMERANG_EXECUTOR=single|events`` overrides every process-mode node's choice (a way back if
+the experimental executor misbehaves on some installation).
 ``MultiThreadedExecutor`` driven by ``spin_once`` dropped messages, so it is not offered.
 Shutdown order: ``rclpy.shutdown()`` (or the context's), stop spinning, then destroy the nodes --
 destroying nodes under a spinning executor aborted the process.
@@ -23,6 +27,7 @@ destroying nodes under a spinning executor aborted the process.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -38,6 +43,7 @@ from rclpy.task import Future
 from boomerang_bringup.errors import BringupError
 
 EXECUTORS = ('single', 'events')
+EXECUTOR_ENV = 'BOOMERANG_EXECUTOR'
 
 
 def make_executor(kind: str = 'single'):
@@ -149,9 +155,17 @@ def run_node_main(
     """Run one node in this process until Ctrl-C, SIGTERM or :func:`request_exit`.
 
     Exceptions listed in ``errors`` (the package's own base class: bad parameters, a config file
-    that does not parse) are printed as one line and give exit code 1.
+    that does not parse) are printed as one line and give exit code 1. ``executor`` is the
+    node's choice; ``$BOOMERANG_EXECUTOR`` (``single`` or ``events``), when set, overrides it.
     """
     prog = sys.argv[0].rsplit('/', 1)[-1] if sys.argv else 'node'
+    override = os.environ.get(EXECUTOR_ENV, '').strip()
+    if override:
+        if override not in EXECUTORS:
+            print(f'{prog}: error: {EXECUTOR_ENV}={override!r} is not one of '
+                  f'{", ".join(EXECUTORS)}', file=sys.stderr)
+            return 1
+        executor = override
     try:
         codes = spin_graph([GraphEntry(prog, create_node)], args=args, executor=executor)
     except (BringupError, *errors) as exc:

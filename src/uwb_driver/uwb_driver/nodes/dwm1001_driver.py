@@ -120,7 +120,8 @@ class Dwm1001Driver(Node):
 
     def _setup(self) -> None:
         defaults = DriverConfig()
-        values = {name: declare(self, name, getattr(defaults, name), text, dynamic_typing=True)
+        values = {name: declare(self, name, getattr(defaults, name), text, dynamic_typing=True,
+                          read_only=True)
                   for name, text in _DESCRIPTIONS.items()}
         cfg = DriverConfig.from_mapping(values)
         anchors = None
