@@ -4,7 +4,10 @@
 
 from __future__ import annotations
 
+import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -233,3 +236,33 @@ def test_bag_input_matches_csv_input(flight_files, tmp_path, capsys):
     code, err = run_cli(['--bag', tmp_path / 'nobag', '--anchors', d / 'anchors.yaml',
                          '--out', out_bag], capsys)
     assert code == 1 and err.startswith('uwb-localize: error: ')
+
+
+#: Imports a CLI module, runs its main() on the given arguments, prints which heavy modules were
+#: imported by then and after the localization core is imported (proving the probe can fail).
+_IMPORT_PROBE = '''
+import json, sys
+import importlib
+cli = importlib.import_module(sys.argv[1])
+try:
+    code = cli.main(sys.argv[2:])
+except SystemExit as exc:
+    code = exc.code
+heavy = ('scipy', 'filterpy', 'uwb_driver.localization')
+before = [m for m in heavy if m in sys.modules]
+import uwb_driver.localization
+after = [m for m in heavy if m in sys.modules]
+print(json.dumps({'code': code, 'before': before, 'after': after}))
+'''
+
+
+@pytest.mark.parametrize('module', ['uwb_driver.localize_cli', 'uwb_driver.coverage_cli'])
+@pytest.mark.parametrize('argv,code', [(['--bogus'], 1), (['--help'], 0)])
+def test_usage_errors_and_help_do_not_import_scipy_or_filterpy(module, argv, code):
+    proc = subprocess.run([sys.executable, '-c', _IMPORT_PROBE, module, *argv],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result['code'] == code
+    assert result['before'] == [], f'{module} {argv} imported {result["before"]}'
+    assert result['after'] == ['scipy', 'filterpy', 'uwb_driver.localization']

@@ -1,11 +1,17 @@
 # Copyright 2026 The boomerang-tracking authors
 # SPDX-License-Identifier: Apache-2.0
-"""Ranges CSV: header contract, empty quality cells, validation."""
+"""Ranges CSV: header contract, empty quality cells, validation, the counting mode."""
 
 import pytest
 
 from uwb_driver.errors import RangesCsvError
-from uwb_driver.ranges_csv import HEADER, RangeRow, read_ranges_csv, write_ranges_csv
+from uwb_driver.ranges_csv import (
+    HEADER,
+    RangeRow,
+    read_ranges_csv,
+    read_ranges_csv_counted,
+    write_ranges_csv,
+)
 
 
 def test_round_trip_with_and_without_quality(tmp_path):
@@ -24,23 +30,36 @@ def test_quality_column_optional(tmp_path):
     assert read_ranges_csv(path) == [RangeRow(5, '4D18', '1C2D', 1.5, None)]
 
 
-@pytest.mark.parametrize('body,needle', [
+#: Structural problems: refused by both readers.
+MALFORMED = [
     ('', 'empty file'),
     ('stamp_ns,tag_id,range_m\n', 'lacks anchor_id'),
+    ('stamp_ns,tag_id,anchor_id,range_m,extra\n', 'header must be'),
+    ('stamp_ns,tag_id,anchor_id,range_m,range_m\n', 'header must be'),
+    ('stamp_ns,tag_id,anchor_id,range_m\n1.5,4D18,1C2D,1.0\n', "stamp_ns '1.5' is not an integer"),
+    ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D,x\n', "range_m 'x' is not a number"),
+    ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D\n', 'bad.csv:2: 3 fields, expected 4'),
+    ('stamp_ns,tag_id,anchor_id,range_m,quality\n1,4D18,1C2D,1.0,256\n', 'quality'),
+]
+#: Bad values: refused by ``read_ranges_csv`` only.
+INVALID = [
     ('stamp_ns,tag_id,anchor_id,range_m\n-5,4D18,1C2D,1.0\n', 'stamp_ns'),
-    ('stamp_ns,tag_id,anchor_id,range_m\n1.5,4D18,1C2D,1.0\n', 'stamp_ns'),
     ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D,nan\n', 'range_m'),
     ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D,0\n', 'range_m'),
-    ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D,x\n', 'range_m'),
     ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2DX,1.0\n', 'anchor_id'),
-    ('stamp_ns,tag_id,anchor_id,range_m\n1,4D18,1C2D\n', 'fields'),
     ('stamp_ns,tag_id,anchor_id,range_m,quality\n1,4D18,1C2D,1.0,101\n', 'quality'),
+]
+
+
+@pytest.mark.parametrize('read,body,needle', [
+    *[(read_ranges_csv, b, n) for b, n in MALFORMED + INVALID],
+    *[(read_ranges_csv_counted, b, n) for b, n in MALFORMED],
 ])
-def test_invalid_files(tmp_path, body, needle):
+def test_invalid_files(tmp_path, read, body, needle):
     path = tmp_path / 'bad.csv'
     path.write_text(body)
     with pytest.raises(RangesCsvError) as info:
-        read_ranges_csv(path)
+        read(path)
     assert needle in str(info.value) and 'bad.csv' in str(info.value)
 
 
@@ -54,3 +73,16 @@ def test_error_names_line(tmp_path):
 def test_write_failure_is_clean(tmp_path):
     with pytest.raises(RangesCsvError):
         write_ranges_csv(tmp_path / 'no' / 'r.csv', [])
+
+
+def test_counted_mode_leaves_out_and_counts_bad_ranges_per_tag(tmp_path):
+    path = tmp_path / 'r.csv'
+    path.write_text('stamp_ns,tag_id,anchor_id,range_m,quality\n'
+                    '-5,T1,A1,1.5,255\n1,4D18,1C2D,nan,\n2,4D18,1C2D,0,7\n'
+                    '3,4D19,1C2D,-1,\n4,4d18,1c2d,2.0,150\n')
+    read = read_ranges_csv_counted(path)
+    assert read.rows == [RangeRow(-5, 'T1', 'A1', 1.5, None), RangeRow(4, '4d18', '1c2d', 2.0, 150)]
+    assert read.rejected == {'4D18': {'non_finite': 1, 'non_positive': 1},
+                             '4D19': {'non_positive': 1}}
+    with pytest.raises(RangesCsvError, match='r.csv:2: stamp_ns'):
+        read_ranges_csv(path)

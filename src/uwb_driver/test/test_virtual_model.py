@@ -11,6 +11,7 @@ from uwb_driver.virtual import (
     DW1000_RANGE_QUANTUM_M,
     ErrorModel,
     TagSimulator,
+    load_trajectory_csv,
     parse_trajectory_csv,
 )
 from uwb_driver.virtual.demo import demo_anchor_set, demo_trajectory_csv
@@ -128,3 +129,20 @@ def test_trajectory_errors(text):
     with pytest.raises(TrajectoryError) as info:
         parse_trajectory_csv(text, 'traj.csv')
     assert isinstance(info.value, UwbDriverError) and 'traj.csv' in str(info.value)
+
+
+def test_trajectory_file_errors_name_file_line_and_problem(tmp_path):
+    path = tmp_path / 'f.csv'
+    path.write_text('t_s,x_m,y_m,z_m\n0,1,2,3\n0,1,2,3\n')
+    with pytest.raises(TrajectoryError, match=r'f\.csv:3: t_s 0\.0 after 0\.0: times must be '
+                                              r'strictly increasing'):
+        load_trajectory_csv(path)
+    path.write_text('t_s,x_m,y_m,z_m\n0,1,2,3\n')
+    assert load_trajectory_csv(path).t_s.tolist() == [0.0]
+    with pytest.raises(TrajectoryError, match=r'f\.csv: needs at least 2 sample row\(s\), got 1'):
+        load_trajectory_csv(path, min_samples=2)
+    path.write_bytes(b'\xff\xfe')
+    with pytest.raises(TrajectoryError, match=r'f\.csv: not UTF-8 text'):
+        load_trajectory_csv(path)
+    with pytest.raises(TrajectoryError, match='cannot read trajectory'):
+        load_trajectory_csv(tmp_path)

@@ -48,7 +48,6 @@ half-written file (nor a stray temporary one).
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import os
@@ -57,16 +56,19 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from boomerang_bringup.cli_support import OneLineArgumentParser
-from uwb_driver import coverage
 from uwb_driver.anchors import load_anchors_yaml
-from uwb_driver.errors import UwbDriverError
-from uwb_driver.localization import LocalizerConfig
+from uwb_driver.errors import TrajectoryError, UwbDriverError
+from uwb_driver.virtual.trajectory import load_trajectory_csv
+
+if TYPE_CHECKING:  # the localization core (scipy, filterpy) is imported when a run needs it
+    from uwb_driver import coverage
+    from uwb_driver.localization import LocalizerConfig
 
 PROG = 'uwb-coverage'
 
@@ -191,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ----------------------------------------------------------------------------- inputs
 def _load_config(path: Path | None) -> LocalizerConfig:
+    from uwb_driver.localization import LocalizerConfig
+
     if path is None:
         return LocalizerConfig()
     try:
@@ -210,6 +214,9 @@ def _load_config(path: Path | None) -> LocalizerConfig:
 def read_flight_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Times [s] and positions [m] of a flight CSV with columns ``t_s,x_m,y_m,z_m``.
 
+    Read with the shared trajectory reader,
+    :func:`uwb_driver.virtual.trajectory.load_trajectory_csv`.
+
     Parameters
     ----------
     path : pathlib.Path
@@ -226,50 +233,13 @@ def read_flight_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     ------
     CoverageCliError
         Unreadable file, missing columns, non-numeric or non-finite values, fewer than two
-        rows, or times not increasing.
+        rows, or times not strictly increasing.
     """
-    need = ('t_s', 'x_m', 'y_m', 'z_m')
     try:
-        fh = path.open(newline='', encoding='utf-8')
-    except OSError as exc:
-        raise CoverageCliError(f'{path}: cannot read flight: {exc.strerror or exc}') from None
-    rows = []
-    with fh:
-        reader = csv.reader(fh)
-        try:
-            header = next(reader, None)
-            if header is None:
-                raise CoverageCliError(f'{path}: empty file (expected a header with t_s,x_m,'
-                                       'y_m,z_m)')
-            header = [h.strip() for h in header]
-            missing = [c for c in need if c not in header]
-            if missing:
-                raise CoverageCliError(f'{path}: missing column(s) {",".join(missing)} '
-                                       f'(need {",".join(need)})')
-            col = [header.index(c) for c in need]
-            for row in reader:
-                if not row or all(not f.strip() for f in row):
-                    continue
-                where = f'{path}:{reader.line_num}'
-                if len(row) != len(header):
-                    raise CoverageCliError(f'{where}: {len(row)} fields, expected {len(header)}')
-                try:
-                    values = [float(row[i]) for i in col]
-                except ValueError:
-                    raise CoverageCliError(f'{where}: a value is not a number') from None
-                if not all(math.isfinite(v) for v in values):
-                    raise CoverageCliError(f'{where}: non-finite value')
-                rows.append(values)
-        except csv.Error as exc:
-            raise CoverageCliError(f'{path}:{reader.line_num}: malformed CSV: {exc}') from None
-        except UnicodeDecodeError:
-            raise CoverageCliError(f'{path}: not UTF-8 text') from None
-    if len(rows) < 2:
-        raise CoverageCliError(f'{path}: a flight needs at least 2 rows, got {len(rows)}')
-    data = np.asarray(rows, dtype=float)
-    if np.any(np.diff(data[:, 0]) <= 0):
-        raise CoverageCliError(f'{path}: t_s must be increasing')
-    return data[:, 0] - data[0, 0], data[:, 1:4]
+        flight = load_trajectory_csv(path, min_samples=2)
+    except TrajectoryError as exc:
+        raise CoverageCliError(str(exc)) from None
+    return flight.t_s - flight.t_s[0], flight.position_m
 
 
 def simulate_default_flight(boomerang: str, throw: str, model: str
@@ -453,6 +423,8 @@ def compute(args: argparse.Namespace) -> CoverageReport:
     UwbDriverError
         On bad input (one-line message).
     """
+    from uwb_driver import coverage
+
     anchor_set = load_anchors_yaml(args.anchors)
     if not anchor_set.anchors:
         raise CoverageCliError(f'{args.anchors}: the anchor list is empty')

@@ -26,8 +26,11 @@ and optionally a TUM file ``t x y z qx qy qz qw`` (orientation unknown: identity
 Decisions:
 
 - The anchors YAML is read with :func:`uwb_driver.anchors.load_anchors_yaml` (the shared
-  loader). The ranges CSV is read here rather than with :mod:`uwb_driver.ranges_csv`, whose
-  reader refuses a whole file for one NaN or negative range: this tool counts such rows instead.
+  loader), the ranges CSV with :func:`uwb_driver.ranges_csv.read_ranges_csv_counted` (the
+  shared reader, in the mode that counts a row with a NaN or non-positive range instead of
+  refusing the whole file).
+- The localization core (scipy, filterpy) is imported only when a run needs it, so that
+  ``--help`` and a usage error answer at once.
 - Rows are fed in file order, as a node would receive them; out-of-order rows within the
   localizer's reorder window are applied at their stamp, older ones and duplicates are
   counted and skipped (a backward stamp never resets here).
@@ -41,15 +44,15 @@ Decisions:
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
 import tempfile
 from collections import Counter
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -57,13 +60,13 @@ import yaml
 from boomerang_bringup.cli_support import OneLineArgumentParser
 from uwb_driver.anchors import load_anchors_yaml
 from uwb_driver.errors import UwbDriverError
-from uwb_driver.localization import LocalizerConfig, Track, run_filter, run_per_epoch_ls
+from uwb_driver.ranges_csv import QUALITY_UNKNOWN, read_ranges_csv_counted
+
+if TYPE_CHECKING:  # the localization core (scipy, filterpy) is imported when a run needs it
+    from uwb_driver.localization import LocalizerConfig, Track
 
 PROG = 'uwb-localize'
 TRACK_HEADER = 't_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,var_x_m2,var_y_m2,var_z_m2'
-RANGES_REQUIRED = ('stamp_ns', 'tag_id', 'anchor_id', 'range_m')
-RANGES_OPTIONAL = ('quality',)
-QUALITY_UNKNOWN = 255
 
 # Copies of src/uwb_interfaces/msg/*.msg (a test checks they match), so that bags can be read
 # without a built uwb_interfaces package.
@@ -90,13 +93,14 @@ class LocalizeCliError(UwbDriverError):
 
 @dataclass
 class RangeLog:
-    """Ranges of one tag, in input order."""
+    """Ranges of one tag, in input order, and those the reader already left out (by reason)."""
 
     tag_id: str
     stamps_ns: list[int]
     anchor_ids: list[str]
     ranges_m: list[float]
     quality: list[int | None]
+    read_rejections: dict[str, int] = field(default_factory=dict)
 
 
 def load_anchors(path: Path) -> dict[str, np.ndarray]:
@@ -107,65 +111,20 @@ def load_anchors(path: Path) -> dict[str, np.ndarray]:
     return {a.id: np.array(a.position_m, dtype=float) for a in anchor_set.anchors}
 
 
-def _parse_int(text: str, what: str, where: str) -> int:
-    try:
-        return int(text.strip())
-    except ValueError:
-        raise LocalizeCliError(f'{where}: {what} {text!r} is not an integer') from None
+def _read_csv(path: Path) -> tuple[list[tuple[int, str, str, float, int | None]],
+                                  dict[str, dict[str, int]]]:
+    read = read_ranges_csv_counted(path)
+    rows = [(r.stamp_ns, r.tag_id, r.anchor_id, r.range_m, r.quality) for r in read.rows]
+    return rows, read.rejected
 
 
 def read_ranges_csv(path: Path) -> list[tuple[int, str, str, float, int | None]]:
-    """Rows ``(stamp_ns, tag_id, anchor_id, range_m, quality)`` of a ranges CSV."""
-    try:
-        fh = path.open(newline='', encoding='utf-8')
-    except OSError as exc:
-        raise LocalizeCliError(f'{path}: cannot read ranges file: {exc.strerror}') from exc
-    rows = []
-    with fh:
-        reader = csv.reader(fh)
-        try:
-            header = next(reader, None)
-            if header is None:
-                raise LocalizeCliError(f'{path}: empty file (expected a header)')
-            header = [h.strip() for h in header]
-            missing = [c for c in RANGES_REQUIRED if c not in header]
-            extra = [c for c in header if c not in RANGES_REQUIRED + RANGES_OPTIONAL]
-            if missing or extra or len(set(header)) != len(header):
-                raise LocalizeCliError(
-                    f'{path}: header must be {",".join(RANGES_REQUIRED)}[,quality]; got '
-                    f'{",".join(header)}'
-                )
-            col = {c: header.index(c) for c in header}
-            for row in reader:
-                where = f'{path}:{reader.line_num}'
-                if not row or (len(row) == 1 and not row[0].strip()):
-                    continue
-                if len(row) != len(header):
-                    raise LocalizeCliError(
-                        f'{where}: {len(row)} fields, expected {len(header)}'
-                    )
-                stamp = _parse_int(row[col['stamp_ns']], 'stamp_ns', where)
-                text = row[col['range_m']].strip()
-                try:
-                    range_m = float(text)
-                except ValueError:
-                    raise LocalizeCliError(f'{where}: range_m {text!r} is not a number') from None
-                quality = None
-                if 'quality' in col and row[col['quality']].strip():
-                    quality = _parse_int(row[col['quality']], 'quality', where)
-                    if not 0 <= quality <= 255:
-                        raise LocalizeCliError(f'{where}: quality {quality} not in 0..255')
-                    if quality == QUALITY_UNKNOWN:
-                        quality = None
-                rows.append(
-                    (stamp, row[col['tag_id']].strip(), row[col['anchor_id']].strip(), range_m,
-                     quality)
-                )
-        except csv.Error as exc:
-            raise LocalizeCliError(f'{path}:{reader.line_num}: malformed CSV: {exc}') from exc
-        except UnicodeDecodeError as exc:
-            raise LocalizeCliError(f'{path}: not UTF-8 text') from exc
-    return rows
+    """Rows ``(stamp_ns, tag_id, anchor_id, range_m, quality)`` of a ranges CSV.
+
+    Read with :func:`uwb_driver.ranges_csv.read_ranges_csv_counted`: rows whose range is not
+    finite or not > 0 are left out (``uwb-localize`` reports them as rejected).
+    """
+    return _read_csv(path)[0]
 
 
 def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, int | None]]:
@@ -208,10 +167,18 @@ def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, 
     return rows
 
 
-def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str) -> RangeLog:
-    """Keep one tag's rows (the only one, or ``tag_id``)."""
+def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str,
+               rejected: Mapping[str, Mapping[str, int]] | None = None) -> RangeLog:
+    """Keep one tag's rows (the only one, or ``tag_id``).
+
+    ``rejected`` (tag id -> reason -> count) are the rows the reader left out; they count as
+    ranges of their tag.
+    """
+    rejected = rejected or {}
     tags = Counter(r[1] for r in rows)
-    if not rows:
+    for tag, reasons in rejected.items():
+        tags[tag] += sum(reasons.values())
+    if not tags:
         raise LocalizeCliError(f'{source}: no ranges')
     if tag_id is None:
         if len(tags) > 1:
@@ -227,6 +194,7 @@ def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str) -> RangeL
         anchor_ids=[r[2] for r in sel],
         ranges_m=[r[3] for r in sel],
         quality=[r[4] for r in sel],
+        read_rejections=dict(rejected.get(tag_id, {})),
     )
 
 
@@ -283,6 +251,8 @@ def tum_text(track: Track) -> str:
 
 
 def _load_config(path: Path | None) -> LocalizerConfig:
+    from uwb_driver.localization import LocalizerConfig
+
     if path is None:
         return LocalizerConfig()
     try:
@@ -301,6 +271,13 @@ def _load_config(path: Path | None) -> LocalizerConfig:
 
 def _counts(c: dict) -> str:
     return ', '.join(f'{k} {v}' for k, v in sorted(c.items())) if c else 'none'
+
+
+def _merged(a: Mapping[str, int], b: Mapping[str, int]) -> dict[str, int]:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = out.get(k, 0) + v
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -329,6 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> str:
     """Do the work; returns the summary line. Raises UwbDriverError on bad input."""
+    from uwb_driver.localization import run_filter, run_per_epoch_ls
+
     anchors = load_anchors(args.anchors)
     cfg = _load_config(args.config)
     changes: dict = {'backward_reset_s': None}
@@ -337,20 +316,22 @@ def run(args: argparse.Namespace) -> str:
     if args.min_z_m is not None:
         changes['min_z_m'] = args.min_z_m
     cfg = cfg.replace(**changes)
+    rejected_on_read: dict[str, dict[str, int]] = {}
     if args.ranges is not None:
-        rows, source = read_ranges_csv(args.ranges), str(args.ranges)
+        rows, rejected_on_read = _read_csv(args.ranges)
+        source = str(args.ranges)
     else:
         if not args.bag.is_dir():
             raise LocalizeCliError(f'{args.bag}: not a rosbag2 directory')
         rows, source = read_ranges_bag(args.bag, args.topic), str(args.bag)
-    log = select_tag(rows, args.tag_id, source)
-    n = len(log.stamps_ns)
+    log = select_tag(rows, args.tag_id, source, rejected_on_read)
+    n = len(log.stamps_ns) + sum(log.read_rejections.values())
     if args.mode == 'ls':
         track, summary = run_per_epoch_ls(
             anchors, log.stamps_ns, log.anchor_ids, np.array(log.ranges_m),
             range_sigma_m=cfg.range_sigma_m, max_range_m=cfg.max_range_m,
         )
-        rejected = dict(summary.range_rejections)
+        rejected = _merged(summary.range_rejections, log.read_rejections)
         accepted = n - sum(rejected.values())
         detail = (f'{summary.epochs} epochs, {summary.fixes} fixes; epochs dropped: '
                   f'{_counts(dict(summary.dropped))}')
@@ -359,7 +340,7 @@ def run(args: argparse.Namespace) -> str:
             anchors, log.stamps_ns, log.anchor_ids, np.array(log.ranges_m), log.quality,
             config=cfg, smooth=args.mode == 'smooth',
         )
-        rejected = dict(diag.range_rejections)
+        rejected = _merged(diag.range_rejections, log.read_rejections)
         accepted = diag.ranges_accepted
         mean_nis = 'n/a' if diag.mean_nis is None else f'{diag.mean_nis:.2f}'
         detail = f'resets: {_counts(dict(diag.resets))}; reordered {diag.reordered}; ' \

@@ -4,15 +4,18 @@
 
 Header ``t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,qx,qy,qz,qw,wx_radps,wy_radps,wz_radps``; only
 ``t_s, x_m, y_m, z_m`` are used (other columns may be absent). ``t_s`` must be finite and
-strictly increasing. Positions between samples are interpolated linearly.
+strictly increasing. Positions between samples are interpolated linearly. The same reader loads
+the ``--flight`` CSV of ``uwb-coverage``.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +26,7 @@ __all__ = ['AT_END_CHOICES', 'Trajectory', 'load_trajectory_csv', 'parse_traject
 #: What to do after the last sample: start again, keep the last point, or end.
 AT_END_CHOICES = ('loop', 'hold', 'exit')
 _REQUIRED = ('t_s', 'x_m', 'y_m', 'z_m')
+_NEED = ','.join(_REQUIRED)
 
 
 @dataclass(frozen=True)
@@ -73,62 +77,88 @@ class Trajectory:
         return np.array([np.interp(t, self.t_s, self.position_m[:, k]) for k in range(3)])
 
 
-def parse_trajectory_csv(text: str, source: str = '<string>') -> Trajectory:
+def parse_trajectory_csv(text: str, source: str = '<string>', *,
+                         min_samples: int = 1) -> Trajectory:
     """Parse trajectory CSV text.
 
     Parameters
     ----------
     text : str
-        CSV with a header containing at least ``t_s,x_m,y_m,z_m``.
+        CSV with a header containing at least ``t_s,x_m,y_m,z_m`` (other columns are ignored).
     source : str
         Name for error messages.
+    min_samples : int
+        Fewest sample rows accepted.
 
     Returns
     -------
     Trajectory
-        The trajectory.
+        The trajectory (times as in the file).
 
     Raises
     ------
     TrajectoryError
-        On a missing column, a non-numeric or non-finite cell, fewer than one row, or
-        non-increasing ``t_s``.
+        On malformed CSV, a missing column, a row without the needed cells, a non-numeric or
+        non-finite value, fewer than ``min_samples`` rows or ``t_s`` not strictly increasing
+        (one line naming ``source`` and, for a row, its line).
     """
-    reader = csv.reader(text.splitlines())
-    header = next(reader, None)
-    if header is None:
-        raise TrajectoryError(f'{source}: empty trajectory file')
-    header = [h.strip() for h in header]
-    missing = [c for c in _REQUIRED if c not in header]
-    if missing:
-        raise TrajectoryError(f'{source}: header lacks {",".join(missing)}')
-    idx = [header.index(c) for c in _REQUIRED]
-    rows = []
-    for lineno, cells in enumerate(reader, start=2):
-        if not cells or all(not c.strip() for c in cells):
-            continue
-        try:
-            values = [float(cells[i]) for i in idx]
-        except (ValueError, IndexError):
-            raise TrajectoryError(f'{source}:{lineno}: t_s,x_m,y_m,z_m must be numbers') from None
-        if not all(math.isfinite(v) for v in values):
-            raise TrajectoryError(f'{source}:{lineno}: non-finite value')
-        if rows and values[0] <= rows[-1][0]:
-            raise TrajectoryError(f'{source}:{lineno}: t_s {values[0]} does not increase')
-        rows.append(values)
-    if not rows:
-        raise TrajectoryError(f'{source}: no samples')
+    reader = csv.reader(io.StringIO(text, newline=''))
+    try:
+        rows = _read_samples(reader, source)
+    except csv.Error as exc:
+        raise TrajectoryError(f'{source}:{reader.line_num}: malformed CSV: {exc}') from None
+    if len(rows) < min_samples:
+        raise TrajectoryError(f'{source}: needs at least {min_samples} sample row(s), '
+                              f'got {len(rows)}')
     arr = np.asarray(rows, dtype=float)
     return Trajectory(arr[:, 0].copy(), arr[:, 1:4].copy())
 
 
-def load_trajectory_csv(path: str | os.PathLike) -> Trajectory:
+def _read_samples(reader: Any, source: str) -> list[list[float]]:
+    header = next(reader, None)
+    if header is None:
+        raise TrajectoryError(f'{source}: empty file (expected a header with {_NEED})')
+    header = [h.strip() for h in header]
+    missing = [c for c in _REQUIRED if c not in header]
+    if missing:
+        raise TrajectoryError(f'{source}: header lacks {",".join(missing)} (need {_NEED})')
+    idx = [header.index(c) for c in _REQUIRED]
+    rows: list[list[float]] = []
+    for cells in reader:
+        if not any(c.strip() for c in cells):
+            continue
+        where = f'{source}:{reader.line_num}'
+        if len(cells) <= max(idx):
+            raise TrajectoryError(f'{where}: {len(cells)} fields, the header has {len(header)}')
+        values = []
+        for name, i in zip(_REQUIRED, idx, strict=True):
+            try:
+                value = float(cells[i])
+            except ValueError:
+                raise TrajectoryError(
+                    f'{where}: {name} {cells[i].strip()!r} is not a number') from None
+            if not math.isfinite(value):
+                raise TrajectoryError(f'{where}: {name} {value} is not finite')
+            values.append(value)
+        if rows and values[0] <= rows[-1][0]:
+            raise TrajectoryError(f'{where}: t_s {values[0]!r} after {rows[-1][0]!r}: times '
+                                  'must be strictly increasing')
+        rows.append(values)
+    return rows
+
+
+def load_trajectory_csv(path: str | os.PathLike, *, min_samples: int = 1) -> Trajectory:
     """Load a trajectory CSV file (see :func:`parse_trajectory_csv`).
+
+    This is the one reader of ``t_s,x_m,y_m,z_m`` CSV files: ``uwb-virtual-tag`` and
+    ``uwb-coverage --flight`` both use it.
 
     Parameters
     ----------
     path : str or path-like
         File to read.
+    min_samples : int
+        Fewest sample rows accepted.
 
     Returns
     -------
@@ -138,11 +168,13 @@ def load_trajectory_csv(path: str | os.PathLike) -> Trajectory:
     Raises
     ------
     TrajectoryError
-        When the file cannot be read or is invalid.
+        When the file cannot be read, is not UTF-8 text or is invalid.
     """
     try:
         with open(path, encoding='utf-8', newline='') as fh:
             text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f'{path}: cannot read trajectory: {exc}') from None
-    return parse_trajectory_csv(text, str(path))
+    except OSError as exc:
+        raise TrajectoryError(f'{path}: cannot read trajectory: {exc.strerror or exc}') from None
+    except UnicodeDecodeError:
+        raise TrajectoryError(f'{path}: not UTF-8 text') from None
+    return parse_trajectory_csv(text, str(path), min_samples=min_samples)
