@@ -690,9 +690,10 @@ def create_node(cli_args: list[str] | None = None, *, context=None) -> Localizer
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``localizer``.
 
-    Spun by rclpy's ``EventsExecutor``: at 1,600 ranges/s its lower per-message overhead takes
-    ~0.8 ms off the median and ~1.3 ms off the p99 latency (``bench/bench_localizer_node.py``
-    measures both); ``BOOMERANG_EXECUTOR=single`` selects the ``SingleThreadedExecutor``.
+    Spun by rclpy's ``EventsExecutor``: at 100 Hz x 16 ranges its lower per-message overhead
+    took 0.1-0.8 ms off the median and 0.3-1.6 ms off the p99 latency in five runs
+    (``bench/bench_localizer_node.py`` measures both); ``BOOMERANG_EXECUTOR=single`` selects
+    the ``SingleThreadedExecutor``.
     """
     return run_node_main(create_node, args, errors=(UwbDriverError,), executor='events')
 
