@@ -22,7 +22,8 @@ import yaml
 
 from uwb_driver.localization import LocalizerConfig, run_filter, run_per_epoch_ls
 from uwb_driver.localization.metrics import position_errors
-from uwb_driver.localize_cli import load_anchors, read_ranges_csv
+from uwb_driver.localize_cli import load_anchors
+from uwb_driver.ranges_csv import read_ranges_csv
 
 DATA = Path(__file__).resolve().parents[1] / 'src' / 'uwb_driver' / 'test' / 'data' / (
     'hanyang_LOS_A1')
@@ -48,9 +49,9 @@ def main() -> int:
 
     rows = read_ranges_csv(DATA / 'ranges.csv')
     anchors = load_anchors(DATA / 'anchors.yaml')
-    stamps = [r[0] for r in rows]
-    ids = [r[2] for r in rows]
-    ranges = np.array([r[3] for r in rows])
+    stamps = [r.stamp_ns for r in rows]
+    ids = [r.anchor_id for r in rows]
+    ranges = np.array([r.range_m for r in rows])
     cfg = LocalizerConfig.from_mapping(
         yaml.safe_load((DATA / 'localizer_walking.yaml').read_text()))
     results: dict[str, tuple[float, float, float, float]] = {}

@@ -6,7 +6,8 @@ Three processes per run, over real DDS on loopback (own ``ROS_DOMAIN_ID``):
 
 * the **node under test** -- ``localizer`` (``input_mode ranges``, anchors file, default
   Singer model) or, as the baseline measured in the same run, a bare **echo** node (this file,
-  ``--role echo``: same subscription QoS, republishes each epoch as a
+  ``--role echo``, spun by ``rclpy.spin``, i.e. the ``SingleThreadedExecutor``: same
+  subscription QoS, republishes each epoch as a
   ``PoseWithCovarianceStamped`` on ``/uwb/pose`` stamped with the epoch's newest range stamp,
   no estimation);
 * a **publisher** (this file, ``--role publisher``): ``UwbRangeArray`` epochs of one

@@ -286,3 +286,13 @@ def test_sigint_leaves_device_in_binary_mode_with_streams_off(ros, ros_processes
             seen += ser.read(256)
         assert b'dwm>' in seen and b'DIST,' not in seen and b'POS,' not in seen, seen
         ser.write(b'quit\r')
+
+
+def test_parameters_are_read_only_at_run_time(ros):
+    """Parameters are read once at start-up: a run-time change is refused, not ignored."""
+    from rclpy.parameter import Parameter
+
+    node = _driver(ros, 'port:=/nonexistent/ttyDWM-test')
+    result, = node.set_parameters([Parameter('mode', value='tlv')])
+    assert not result.successful and 'read-only' in result.reason
+    assert node.get_parameter('mode').value == 'lec'

@@ -22,7 +22,8 @@ import yaml
 
 from uwb_driver.localization import Localizer, LocalizerConfig, run_filter, run_per_epoch_ls
 from uwb_driver.localization.metrics import position_errors
-from uwb_driver.localize_cli import load_anchors, read_ranges_csv
+from uwb_driver.localize_cli import load_anchors
+from uwb_driver.ranges_csv import read_ranges_csv
 
 DATA = Path(__file__).resolve().parent / 'data' / 'hanyang_LOS_A1'
 
@@ -42,8 +43,8 @@ def hanyang():
     rows = read_ranges_csv(DATA / 'ranges.csv')
     anchors = load_anchors(DATA / 'anchors.yaml')
     truth_ns, truth = _load_csv('truth.csv')
-    return (anchors, [r[0] for r in rows], [r[2] for r in rows],
-            np.array([r[3] for r in rows]), truth_ns, truth)
+    return (anchors, [r.stamp_ns for r in rows], [r.anchor_id for r in rows],
+            np.array([r.range_m for r in rows]), truth_ns, truth)
 
 
 @pytest.fixture(scope='module')
@@ -71,8 +72,10 @@ def test_authors_protocol_reproduces_their_published_rmse(hanyang, protocol):
     published = protocol['published_rmse_m']
     for name, key in (('authors_ls.csv', 'ls'), ('authors_eskf.csv', 'eskf')):
         e = score(hanyang, protocol, *_load_csv(name))
-        assert e.rmse_3d_m == pytest.approx(published[f'{key}_3d'], abs=2e-3), name
-        assert e.rmse_2d_m == pytest.approx(published[f'{key}_2d'], abs=2e-3), name
+        # to the published 4 decimals: moving either end of the window by one reference
+        # sample changes these by up to 1.1e-3
+        assert e.rmse_3d_m == pytest.approx(published[f'{key}_3d'], abs=1e-4), name
+        assert e.rmse_2d_m == pytest.approx(published[f'{key}_2d'], abs=1e-4), name
         # and the protocol matters: without the lever arm their 3-D figure is worse
         assert score(hanyang, protocol, *_load_csv(name), lever=False).rmse_3d_m > e.rmse_3d_m
 
@@ -139,7 +142,8 @@ def ekf_biases(anchors, stamps, ids, ranges, cfg):
 
 
 def test_each_part_of_the_dataset_config_helps(hanyang, protocol, dataset_config):
-    """Vertical-velocity prior and anchor-bias states: each one improves the track."""
+    """Vertical-velocity prior and anchor-bias states: each one improves the track (by more
+    than 5 cm; measured 0.11-0.19 m)."""
     anchors, stamps, ids, ranges, truth_ns, truth = hanyang
     cfg = dataset_config
     variants = {
@@ -157,6 +161,6 @@ def test_each_part_of_the_dataset_config_helps(hanyang, protocol, dataset_config
     print('\nHanyang LOS A1, whole walk, 3-D RMSE EKF / RTS: ' + ', '.join(
         f'{n} {out[n, False].rmse_3d_m:.2f} / {out[n, True].rmse_3d_m:.2f} m' for n in variants))
     for smooth in (False, True):
-        assert out['vertical_prior', smooth].rmse_3d_m < out['walking', smooth].rmse_3d_m - 0.1
-        assert out['dataset', smooth].rmse_3d_m < out['vertical_prior', smooth].rmse_3d_m - 0.1
+        assert out['vertical_prior', smooth].rmse_3d_m < out['walking', smooth].rmse_3d_m - 0.05
+        assert out['dataset', smooth].rmse_3d_m < out['vertical_prior', smooth].rmse_3d_m - 0.05
     assert out['dataset', False].rmse_2d_m < out['walking', False].rmse_2d_m

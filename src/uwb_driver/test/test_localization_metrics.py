@@ -42,6 +42,12 @@ def test_window_scores_only_estimates_inside_it_and_interpolates_inside_it():
     # scored: 2.5, 3.5, 4.5, 5.5 s (their y errors 2, 3, 4, 5 m)
     np.testing.assert_array_equal(np.nonzero(e.scored)[0], [2, 3, 4, 5])
     assert e.rmse_3d_m == pytest.approx(np.sqrt(np.mean([4, 9, 16, 25])))
+    # both ends inclusive: estimates exactly at the window's first and last stamps are scored
+    at = np.array([2_000_000_000, 6_000_000_000, 6_000_000_001])
+    e = position_errors(at, np.array([[2.0, 1.0, 0.0], [6.0, 1.0, 0.0], [6.0, 1.0, 0.0]]),
+                        REF_NS, REF, window_ns=(2_000_000_000, 6_000_000_000))
+    np.testing.assert_array_equal(e.scored, [True, True, False])
+    assert e.rmse_3d_m == pytest.approx(1.0)
     with pytest.raises(ValueError, match='ends before it starts'):
         position_errors(stamps, est, REF_NS, REF, window_ns=(5, 1))
     with pytest.raises(ValueError, match='no reference sample'):

@@ -118,15 +118,6 @@ def _read_csv(path: Path) -> tuple[list[tuple[int, str, str, float, int | None]]
     return rows, read.rejected
 
 
-def read_ranges_csv(path: Path) -> list[tuple[int, str, str, float, int | None]]:
-    """Rows ``(stamp_ns, tag_id, anchor_id, range_m, quality)`` of a ranges CSV.
-
-    Read with :func:`uwb_driver.ranges_csv.read_ranges_csv_counted`: rows whose range is not
-    finite or not > 0 are left out (``uwb-localize`` reports them as rejected).
-    """
-    return _read_csv(path)[0]
-
-
 def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, int | None]]:
     """Rows of every ``UwbRangeArray`` on ``topic`` of a rosbag2 directory (MCAP or SQLite)."""
     try:

@@ -12,17 +12,22 @@ Convention for node modules (the entry point module of each executable):
   calls :func:`request_exit`; its process then exits with that code, and inside a shared graph
   the launcher removes it (or ends the graph if the launch file says ``on_exit: shutdown``).
 
-Executor choice (measured on this project's machines, see DESIGN.md): the
+Executor choice (measured on this project's machines, see the README, "Running graphs"): the
 ``SingleThreadedExecutor`` handles ~2000 msg/s, enough for a tag at 10-100 Hz and its
 downstream nodes, and is the default. ``rclpy.experimental.EventsExecutor`` handled ~8000 msg/s
 but runs only in the main thread and is still experimental: opt in with ``executor='events'``.
 A node whose latency is part of its spec (the localizer at 1,600 ranges/s) passes
 ``executor='events'`` to :func:`run_node_main`; the environment variable
 ``BOOMERANG_EXECUTOR=single|events`` overrides every process-mode node's choice (a way back if
-the experimental executor misbehaves on some installation).
+the experimental executor misbehaves on some installation). Where rclpy has no
+``EventsExecutor`` (Jazzy's rclpy before 7.1.4), a node that only *prefers* it falls back to
+the ``SingleThreadedExecutor`` with a one-line warning; asking for it explicitly is a one-line
+error. One difference seen: an exception escaping a callback is logged by the
+``EventsExecutor`` (``[FATAL] Exception in ... callback`` plus a code excerpt) before our
+one-line error, where the ``SingleThreadedExecutor`` path prints only the line.
 ``MultiThreadedExecutor`` driven by ``spin_once`` dropped messages, so it is not offered.
-Shutdown order: ``rclpy.shutdown()`` (or the context's), stop spinning, then destroy the nodes --
-destroying nodes under a spinning executor aborted the process.
+Shutdown order: leave the spin loop, ``rclpy.try_shutdown()``, ``executor.shutdown()``, then
+destroy the nodes -- destroying nodes under a spinning executor aborted the process.
 """
 
 from __future__ import annotations
@@ -46,13 +51,34 @@ EXECUTORS = ('single', 'events')
 EXECUTOR_ENV = 'BOOMERANG_EXECUTOR'
 
 
+def events_executor_available() -> bool:
+    """Whether this rclpy has ``rclpy.experimental.EventsExecutor`` (Jazzy: rclpy >= 7.1.4)."""
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def make_executor(kind: str = 'single'):
-    """Create the executor named ``kind`` (``'single'`` or ``'events'``)."""
+    """Create the executor named ``kind`` (``'single'`` or ``'events'``).
+
+    Raises
+    ------
+    BringupError
+        ``'events'`` on an rclpy without the ``EventsExecutor``.
+    ValueError
+        An unknown ``kind``.
+    """
     if kind == 'single':
         return SingleThreadedExecutor()
     if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            raise BringupError(
+                'this rclpy has no rclpy.experimental.EventsExecutor (Jazzy: rclpy >= 7.1.4); '
+                f'use the single executor ({EXECUTOR_ENV}=single)') from None
         return EventsExecutor()
     raise ValueError(f'unknown executor {kind!r} (choose from {", ".join(EXECUTORS)})')
 
@@ -111,8 +137,12 @@ def spin_graph(
                    signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # malformed --ros-args (e.g. an unparsable -p value)
         raise BringupError(f'bad ROS arguments: {str(exc).splitlines()[0]}') from None
+    try:
+        ex = make_executor(executor)
+    except BringupError:
+        rclpy.try_shutdown()
+        raise
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    ex = make_executor(executor)
     running: dict[str, tuple[Node, bool]] = {}
     codes: dict[str, int] = {}
     try:
@@ -157,6 +187,8 @@ def run_node_main(
     Exceptions listed in ``errors`` (the package's own base class: bad parameters, a config file
     that does not parse) are printed as one line and give exit code 1. ``executor`` is the
     node's choice; ``$BOOMERANG_EXECUTOR`` (``single`` or ``events``), when set, overrides it.
+    A node's own preference for ``events`` falls back to ``single`` (one warning line on
+    stderr) where rclpy lacks the ``EventsExecutor``.
     """
     prog = sys.argv[0].rsplit('/', 1)[-1] if sys.argv else 'node'
     override = os.environ.get(EXECUTOR_ENV, '').strip()
@@ -166,6 +198,10 @@ def run_node_main(
                   f'{", ".join(EXECUTORS)}', file=sys.stderr)
             return 1
         executor = override
+    elif executor == 'events' and not events_executor_available():
+        print(f'{prog}: warning: this rclpy has no EventsExecutor; using the '
+              'SingleThreadedExecutor', file=sys.stderr)
+        executor = 'single'
     try:
         codes = spin_graph([GraphEntry(prog, create_node)], args=args, executor=executor)
     except (BringupError, *errors) as exc:

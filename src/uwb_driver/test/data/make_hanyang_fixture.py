@@ -80,6 +80,7 @@ def main(argv: list[str]) -> int:
         ) as out:
             out.write('stamp_ns,x_m,y_m,z_m\n')
             for rec in csv.DictReader(fh):
+                # these stamps are integers in the source (the trajectory's are floats)
                 out.write(f'{int(rec["timestamp"])},{float(rec["x"]):.4f},'
                           f'{float(rec["y"]):.4f},{float(rec["z"]):.4f}\n')
     _write_evaluation(src)
@@ -96,6 +97,8 @@ def _write_evaluation(src: Path) -> None:
     end = next(i for i in range(start, len(ref)) if ref[i][1] <= 12.0 and ref[i][2] > 3.4)
     published = {}
     for line in (src / 'RMSD_results.txt').read_text().splitlines():
+        if not line.strip():
+            continue
         key, _, value = line.partition(':')
         published[key.strip()] = float(value.split()[0])
     with (OUT / 'evaluation.yaml').open('w') as fh:

@@ -80,7 +80,17 @@ def position_errors(
         added to the interpolated reference before differencing.
     window_ns : (int, int), optional
         Only estimates with ``start <= stamp <= end`` [ns] are scored (and only reference
-        samples inside it are interpolated).
+        samples inside it are interpolated); both ends inclusive.
+
+    Returns
+    -------
+    ErrorStats
+
+    Raises
+    ------
+    ValueError
+        A window that ends before it starts or holds no reference sample, or an offset that is
+        not 3 finite numbers.
     """
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     ref_stamps = np.asarray(ref_stamps_ns, dtype=np.int64)

@@ -691,9 +691,9 @@ def main(args: list[str] | None = None) -> int:
     """Entry point of ``localizer``.
 
     Spun by rclpy's ``EventsExecutor``: at 100 Hz x 16 ranges its lower per-message overhead
-    took 0.1-0.8 ms off the median and 0.3-1.6 ms off the p99 latency in five runs
-    (``bench/bench_localizer_node.py`` measures both); ``BOOMERANG_EXECUTOR=single`` selects
-    the ``SingleThreadedExecutor``.
+    took 0.1-0.8 ms off the median and 0.3-1.6 ms off the p99 latency in five runs (at
+    400 Hz x 4 the two are alike; ``bench/bench_localizer_node.py`` measures both);
+    ``BOOMERANG_EXECUTOR=single`` selects the ``SingleThreadedExecutor``.
     """
     return run_node_main(create_node, args, errors=(UwbDriverError,), executor='events')
 
