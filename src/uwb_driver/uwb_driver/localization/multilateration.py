@@ -110,11 +110,42 @@ def gdop(position_map_m: np.ndarray, anchors_map_m: np.ndarray) -> float:
     anchors = np.asarray(anchors_map_m, dtype=float).reshape(-1, 3)
     if anchors.shape[0] < 3:
         return float('inf')
-    h = _unit_vectors(np.asarray(position_map_m, dtype=float), anchors)
+    inv = _dop_matrix(_unit_vectors(np.asarray(position_map_m, dtype=float), anchors))
+    return math.inf if inv is None else math.sqrt(float(np.trace(inv)))
+
+
+def _dop_matrix(h: np.ndarray) -> np.ndarray | None:
+    """``(HᵀH)⁻¹`` for the (n, 3) unit line-of-sight vectors ``H``; ``None`` if singular."""
     hth = h.T @ h
     if np.linalg.cond(hth) > 1e12:
-        return float('inf')
-    return float(np.sqrt(np.trace(np.linalg.inv(hth))))
+        return None
+    return np.linalg.inv(hth)
+
+
+def _fix_at(position: np.ndarray, anchors: np.ndarray, ranges: np.ndarray,
+            range_sigma_m: float, threshold: float, success: bool) -> LsFix:
+    """The :class:`LsFix` of a solved ``position`` (3,): covariance, GDOP and the χ² check."""
+    diff = position - anchors
+    dist = np.sqrt(np.einsum('ij,ij->i', diff, diff))
+    residuals = ranges - dist
+    inv = _dop_matrix(diff / np.maximum(dist, 1e-9)[:, None])
+    if inv is None:
+        cov = np.full((3, 3), np.inf)
+        dop = math.inf
+    else:
+        cov = range_sigma_m**2 * inv
+        dop = math.sqrt(float(np.trace(inv)))
+    stat = float(residuals @ residuals) / range_sigma_m**2
+    return LsFix(
+        position_map_m=position,
+        covariance_map_m2=cov,
+        gdop=dop,
+        residuals_m=residuals,
+        chi2=stat,
+        dof=anchors.shape[0] - 3,
+        consistent=bool(stat <= threshold),
+        success=success,
+    )
 
 
 def _checked_inputs(anchors_map_m: np.ndarray, ranges_m: np.ndarray
@@ -211,7 +242,7 @@ def solve_position(
         return _unit_vectors(p, anchors)
 
     dof = n - 3
-    threshold = float(chi2.ppf(consistency_probability, dof)) if dof > 0 else float('inf')
+    threshold = _chi2_threshold(consistency_probability, dof)
     best = None
     for i, guess in enumerate(guesses):
         if not np.all(np.isfinite(guess)):
@@ -233,29 +264,7 @@ def solve_position(
         ):
             break
     assert best is not None
-    position = best.x
-    residuals = -fun(position)
-    h = _unit_vectors(position, anchors)
-    hth = h.T @ h
-    if np.linalg.cond(hth) > 1e12:
-        cov = np.full((3, 3), np.inf)
-        dop = float('inf')
-    else:
-        inv = np.linalg.inv(hth)
-        cov = range_sigma_m**2 * inv
-        dop = float(np.sqrt(np.trace(inv)))
-    stat = float(np.sum(residuals**2) / range_sigma_m**2)
-    consistent = True if dof == 0 else bool(stat <= threshold)
-    return LsFix(
-        position_map_m=position,
-        covariance_map_m2=cov,
-        gdop=dop,
-        residuals_m=residuals,
-        chi2=stat,
-        dof=dof,
-        consistent=consistent,
-        success=bool(best.success),
-    )
+    return _fix_at(best.x, anchors, ranges, range_sigma_m, threshold, bool(best.success))
 
 
 _CHI2_CACHE: dict[tuple[float, int], float] = {}
@@ -406,28 +415,4 @@ def solve_position_fast(
                 break  # a consistent fix: the other starts are not needed
     if best is None:
         return None
-    position = best[0]
-    diff = position - anchors
-    dist = np.sqrt(np.einsum('ij,ij->i', diff, diff))
-    residuals = ranges - dist
-    h = diff / np.maximum(dist, 1e-9)[:, None]
-    hth = h.T @ h
-    if np.linalg.cond(hth) > 1e12:
-        cov = np.full((3, 3), np.inf)
-        dop = math.inf
-    else:
-        inv = np.linalg.inv(hth)
-        cov = range_sigma_m**2 * inv
-        dop = math.sqrt(float(np.trace(inv)))
-    stat = float(residuals @ residuals) / range_sigma_m**2
-    consistent = bool(stat <= threshold)
-    return LsFix(
-        position_map_m=position,
-        covariance_map_m2=cov,
-        gdop=dop,
-        residuals_m=residuals,
-        chi2=stat,
-        dof=dof,
-        consistent=consistent,
-        success=True,
-    )
+    return _fix_at(best[0], anchors, ranges, range_sigma_m, threshold, True)
