@@ -97,22 +97,15 @@ def evaluate_claims(options: SimOptions | None = None,
                 'measured': f"max x {m['max_x_m']:.2f} m, min x {m['min_x_m']:.2f} m",
                 'holds': bool(m['max_x_m'] > abs(m['min_x_m'])),
             })
-            out.append({
-                'case': tag, 'claim': 'drag lowers translational speed (paper 1: by 30-40 %)',
-                'measured': f"speed ratio end {s['speed_ratio_end']:.3f} "
-                            f"(reduction {100 * (1 - s['speed_ratio_end']):.0f} %), "
-                            f"without drag {s_ref['speed_ratio_end']:.3f}",
-                'holds': bool(s['speed_ratio_end'] < s_ref['speed_ratio_end']
-                              and s['speed_ratio_end'] < 1.0),
-            })
-            out.append({
-                'case': tag, 'claim': 'drag lowers spin (paper 1: by 30-40 %)',
-                'measured': f"spin ratio end {s['spin_ratio_end']:.3f} "
-                            f"(reduction {100 * (1 - s['spin_ratio_end']):.0f} %), "
-                            f"without drag {s_ref['spin_ratio_end']:.3f}",
-                'holds': bool(s['spin_ratio_end'] < s_ref['spin_ratio_end']
-                              and s['spin_ratio_end'] < 1.0),
-            })
+            for what, quantity in (('translational speed', 'speed'), ('spin', 'spin')):
+                end, end_ref = s[f'{quantity}_ratio_end'], s_ref[f'{quantity}_ratio_end']
+                out.append({
+                    'case': tag, 'claim': f'drag lowers {what} (paper 1: by 30-40 %)',
+                    'measured': f'{quantity} ratio end {end:.3f} '
+                                f'(reduction {100 * (1 - end):.0f} %), '
+                                f'without drag {end_ref:.3f}',
+                    'holds': bool(end < end_ref and end < 1.0),
+                })
     return out
 
 
