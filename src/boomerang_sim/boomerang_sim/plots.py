@@ -38,6 +38,20 @@ def _save(fig, path: str | os.PathLike) -> None:
         plt.close(fig)
 
 
+def _time_panel(a, t: np.ndarray, ylabel: str, title: str,
+                curves: np.ndarray | dict[str, np.ndarray]) -> None:
+    """Plot one curve, or labelled curves (label -> values) with a legend, against time ``t``."""
+    if isinstance(curves, dict):
+        for label, values in curves.items():
+            a.plot(t, values, label=label)
+        a.legend()
+    else:
+        a.plot(t, curves)
+    a.set_xlabel('t (s)')
+    a.set_ylabel(ylabel)
+    a.set_title(title)
+
+
 def plot_flight(trajectory, path: str | os.PathLike, title: str | None = None) -> None:
     """Six-panel figure of one flight."""
     tr = trajectory
@@ -54,36 +68,14 @@ def plot_flight(trajectory, path: str | os.PathLike, title: str | None = None) -
     a.set_aspect('equal', adjustable='datalim')
     a.set_title('Path (top view)')
     a.legend()
-    a = ax[0, 1]
-    a.plot(t, tr.position_m[:, 0], label='x')
-    a.plot(t, tr.position_m[:, 1], label='y')
-    a.plot(t, tr.position_m[:, 2], label='z')
-    a.set_xlabel('t (s)')
-    a.set_ylabel('position (m)')
-    a.set_title('Position vs time')
-    a.legend()
-    a = ax[0, 2]
-    a.plot(t, tr.speed_mps)
-    a.set_xlabel('t (s)')
-    a.set_ylabel('speed (m/s)')
-    a.set_title('Speed')
-    a = ax[1, 0]
-    a.plot(t, np.degrees(phi), label='precession phi')
-    a.plot(t, nutation_deg, label='nutation (spin axis from vertical)')
-    a.set_xlabel('t (s)')
-    a.set_ylabel('angle (deg)')
-    a.set_title('Precession and nutation')
-    a.legend()
-    a = ax[1, 1]
-    a.plot(t, tr.spin_hz)
-    a.set_xlabel('t (s)')
-    a.set_ylabel('spin (Hz)')
-    a.set_title('Spin rate')
-    a = ax[1, 2]
-    a.plot(t, tr.chi())
-    a.set_xlabel('t (s)')
-    a.set_ylabel('chi = R omega / V')
-    a.set_title('Tip-speed ratio')
+    _time_panel(ax[0, 1], t, 'position (m)', 'Position vs time',
+                {axis: tr.position_m[:, k] for k, axis in enumerate('xyz')})
+    _time_panel(ax[0, 2], t, 'speed (m/s)', 'Speed', tr.speed_mps)
+    _time_panel(ax[1, 0], t, 'angle (deg)', 'Precession and nutation',
+                {'precession phi': np.degrees(phi),
+                 'nutation (spin axis from vertical)': nutation_deg})
+    _time_panel(ax[1, 1], t, 'spin (Hz)', 'Spin rate', tr.spin_hz)
+    _time_panel(ax[1, 2], t, 'chi = R omega / V', 'Tip-speed ratio', tr.chi())
     fig.suptitle(title or f'{tr.boomerang.name} / {tr.throw.name} ({tr.options.model})')
     fig.tight_layout()
     _save(fig, path)
