@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boomerang_bringup.cli_support import OneLineArgumentParser
+from boomerang_bringup.cli_support import OneLineArgumentParser, one_line
 from boomerang_sim import io
 from boomerang_sim.config import MODELS, SimOptions
 from boomerang_sim.errors import BoomerangSimError, ConfigError
@@ -43,16 +43,17 @@ def _float_list(text: str, what: str) -> list[float]:
             from None
 
 
+#: Simulation options given on the command line: argparse dest -> SimOptions field.
+_OPTION_FIELDS = (('dt', 'dt_s'), ('duration', 'duration_s'), ('elements', 'elements_per_arm'),
+                  ('catch_radius', 'catch_radius_m'))
+
+
 def _options(args: argparse.Namespace, **extra) -> SimOptions:
     kwargs = {'model': args.model}
-    if getattr(args, 'dt', None) is not None:
-        kwargs['dt_s'] = args.dt
-    if getattr(args, 'duration', None) is not None:
-        kwargs['duration_s'] = args.duration
-    if getattr(args, 'elements', None) is not None:
-        kwargs['elements_per_arm'] = args.elements
-    if getattr(args, 'catch_radius', None) is not None:
-        kwargs['catch_radius_m'] = args.catch_radius
+    for dest, name in _OPTION_FIELDS:
+        value = getattr(args, dest, None)
+        if value is not None:
+            kwargs[name] = value
     kwargs.update(extra)
     return SimOptions(**kwargs)
 
@@ -325,8 +326,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except BoomerangSimError as exc:
-        message = ' '.join(str(exc).split())
-        print(f'{PROG}: error: {message}', file=sys.stderr)
+        print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
         return 1
 
 

@@ -67,10 +67,6 @@ def load_yaml_mapping(path: str | os.PathLike) -> dict:
     return data
 
 
-def _is_file(spec: str) -> bool:
-    return os.path.isfile(spec)
-
-
 def _unknown(kind: str, spec: str) -> UnknownPresetError:
     names = ', '.join(preset_names()[kind])
     return UnknownPresetError(f'{spec!r} is neither a {kind} preset ({names}) nor a file')
@@ -96,7 +92,7 @@ def load_boomerang(spec: str) -> BoomerangConfig:
     """Boomerang from a preset name or a YAML file (see the key contract in the README)."""
     if spec in preset_names()['boomerang']:
         return boomerang_preset(spec)
-    if not _is_file(spec):
+    if not os.path.isfile(spec):
         raise _unknown('boomerang', spec)
     data = load_yaml_mapping(spec)
     if 'airfoil' not in data:
@@ -109,7 +105,7 @@ def load_throw(spec: str) -> ThrowConfig:
     """Throw from a preset name or a YAML file."""
     if spec in preset_names()['throw']:
         return throw_preset(spec)
-    if not _is_file(spec):
+    if not os.path.isfile(spec):
         raise _unknown('throw', spec)
     return throw_from_mapping(load_yaml_mapping(spec), name=Path(spec).stem, where=str(spec))
 
