@@ -30,11 +30,12 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from boomerang_bringup.cli_support import OneLineArgumentParser
+from boomerang_bringup.cli_support import OneLineArgumentParser, one_line
 from trajectory_compare import io, sim_adapter
 from trajectory_compare.core.compare import ALIGN_MODES, CompareConfig, Comparison, compare
 from trajectory_compare.core.events import EventConfig
@@ -153,6 +154,11 @@ def _residual_columns(comp: Comparison, fitted: Comparison | None) -> dict[str, 
     return cols
 
 
+def _simulation_duration_s(flight) -> float:
+    """Simulated time that covers the measured ``flight`` (its duration + 3 s, at most 60 s)."""
+    return float(min(60.0, flight.flight_time_s + 3.0))
+
+
 def _run_fit(args, comp: Comparison, cfg: CompareConfig, measured, predicted_start_s: float):
     from trajectory_compare import sim_adapter as sa
 
@@ -167,19 +173,15 @@ def _run_fit(args, comp: Comparison, cfg: CompareConfig, measured, predicted_sta
         initial.update(speed_mps=max(rel.speed_mps, 1.0), heading_deg=rel.heading_deg,
                        elevation_deg=float(np.clip(rel.elevation_deg, -45.0, 60.0)))
     initial['release_time_s'] = comp.time_offset_s + predicted_start_s
-    duration = float(min(60.0, comp.flight_measured.flight_time_s + 3.0))
-    options = sa.make_options(args.model, args.dt, duration)
+    options = sa.make_options(args.model, args.dt, _simulation_duration_s(comp.flight_measured))
     model = sa.BoomerangSimModel(boomerang, base, options)
     fit_cfg = FitConfig(parameters=_fit_params(args.fit_params),
                         max_evaluations=args.max_evaluations, weighting=args.weighting)
     result = fit_flight(comp.measured_flight_track, model, initial, fit_cfg)
     sim_track = result.fitted_track.shifted(-result.release_time_s)
-    fitted_cfg = CompareConfig(align='none', association=cfg.association,
-                               max_diff_s=cfg.max_diff_s, rpe_delta_s=cfg.rpe_delta_s,
-                               release_time_s=cfg.release_time_s,
-                               time_offset_s=result.release_time_s - sim_track.start_s,
-                               min_matched=cfg.min_matched, flight_index=cfg.flight_index,
-                               events=cfg.events)
+    # the same comparison for the fitted track, at the fitted release time, not re-aligned
+    fitted_cfg = replace(cfg, align='none',
+                         time_offset_s=result.release_time_s - sim_track.start_s)
     fitted = compare(measured, sim_track.with_name('fitted'), fitted_cfg)
     fitted_throw = sa.throw_from_params(base, result.values)
     files = {'fitted_throw.yaml': io.yaml_text(
@@ -264,7 +266,7 @@ def _simulated_prediction(args, measured, cfg: CompareConfig):
     flight = measured_flight(measured, cfg)
     throw = sa.throw_from_params(sa.load_throw(args.throw), {},
                                  launch_xyz_m=flight.release.position_m)
-    options = sa.make_options(args.model, args.dt, min(60.0, flight.flight_time_s + 3.0))
+    options = sa.make_options(args.model, args.dt, _simulation_duration_s(flight))
     return sa.simulate_track(sa.load_boomerang(args.boomerang), throw, options)
 
 
@@ -289,8 +291,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return run(args)
     except TrajectoryCompareError as exc:
-        msg = ' '.join(str(exc).split())
-        print(f'{PROG}: error: {msg}', file=sys.stderr)
+        print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
         return 1
 
 
