@@ -25,7 +25,7 @@ throws in one recording give one summary each.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -359,11 +359,8 @@ class OnlineComparator:
 
     def __init__(self, config: CompareConfig | None = None, idle_buffer_s: float = 10.0) -> None:
         cfg = config or CompareConfig()
-        self.config = CompareConfig(align=cfg.align, association=cfg.association,
-                                    max_diff_s=cfg.max_diff_s, rpe_delta_s=cfg.rpe_delta_s,
-                                    time_search_s=cfg.time_search_s,
-                                    time_step_s=cfg.time_step_s, min_matched=cfg.min_matched,
-                                    events=cfg.events)
+        # each flight is detected: no given release time, offset or flight index
+        self.config = replace(cfg, release_time_s=None, time_offset_s=None, flight_index=0)
         self.idle_buffer_s = float(idle_buffer_s)
         self._predicted: Track | None = None
         self._t: list[float] = []
