@@ -8,6 +8,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
 
+from boomerang_bringup.cli_support import one_line
 from boomerang_bringup.errors import BringupError
 
 
@@ -15,7 +16,7 @@ def parameter_type_error(name: str, exc: InvalidParameterTypeException) -> Bring
     """An override of the wrong type (``-p rate:=abc``) as a one-line :class:`BringupError`."""
     # rclpy's text: "Trying to set parameter 'rate' to 'abc' of type 'STRING', expecting type
     # 'DOUBLE': rate" -- readable without the trailing name
-    return BringupError(' '.join(str(exc).split()).removesuffix(f': {name}'))
+    return BringupError(one_line(exc).removesuffix(f': {name}'))
 
 
 def declare(node: Node, name: str, default: object, description: str, **descriptor: object):
