@@ -605,8 +605,6 @@ class FlightPcrlb:
     ----------
     schedule : RangeSchedule
         The ranges the bound was evaluated for.
-    epoch_t_s : numpy.ndarray, shape (e,)
-        Epoch start [s].
     position_covariance_m2 : numpy.ndarray, shape (e, 3, 3)
         Lower bound of the position error covariance after the epoch's last range [m²].
     rmse_bound_m : numpy.ndarray, shape (e,)
@@ -620,12 +618,22 @@ class FlightPcrlb:
     """
 
     schedule: RangeSchedule
-    epoch_t_s: np.ndarray
     position_covariance_m2: np.ndarray
     rmse_bound_m: np.ndarray
     epoch_pdop: np.ndarray
     rms_rmse_bound_m: float
     worst_epoch: int
+
+    @property
+    def epoch_t_s(self) -> np.ndarray:
+        """Epoch start, shape (e,) [s] (the schedule's :attr:`RangeSchedule.epoch_t_s`)."""
+        return self.schedule.epoch_t_s
+
+    @property
+    def sigma_xyz_m(self) -> np.ndarray:
+        """Per-axis position σ bound, shape (e, 3): ``sqrt`` of the covariance diagonal [m]."""
+        var = np.diagonal(self.position_covariance_m2, axis1=1, axis2=2)
+        return np.sqrt(np.maximum(var, 0.0))
 
 
 def flight_pcrlb(t_s: np.ndarray, positions_m: np.ndarray, anchors_m: np.ndarray,
@@ -688,7 +696,6 @@ def flight_pcrlb(t_s: np.ndarray, positions_m: np.ndarray, anchors_m: np.ndarray
     dop, _ = pdop(sched.epoch_positions_m, anc, range_m, max_anchors=max_anchors,
                   min_anchors=3)
     return FlightPcrlb(
-        schedule=sched, epoch_t_s=sched.epoch_t_s, position_covariance_m2=epoch_cov,
-        rmse_bound_m=rmse, epoch_pdop=dop,
+        schedule=sched, position_covariance_m2=epoch_cov, rmse_bound_m=rmse, epoch_pdop=dop,
         rms_rmse_bound_m=float(np.sqrt(np.mean(trace))), worst_epoch=int(np.argmax(rmse)),
     )

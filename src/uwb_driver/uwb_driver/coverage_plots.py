@@ -142,8 +142,7 @@ def render_png(
 
     ax = axes[1, 1]
     t = pcrlb.epoch_t_s
-    sig = np.sqrt(np.maximum(np.diagonal(pcrlb.position_covariance_m2, axis1=1, axis2=2),
-                             0.0))
+    sig = pcrlb.sigma_xyz_m
     ax.plot(t, pcrlb.rmse_bound_m, 'k-', lw=2, label='3-D RMSE bound sqrt(tr P)')
     for i, (name, colour) in enumerate(zip('xyz', ('C0', 'C1', 'C2'), strict=True)):
         ax.plot(t, sig[:, i], '-', color=colour, lw=1, label=f'σ_{name} bound')
