@@ -175,14 +175,14 @@ def _rate(args: argparse.Namespace, parser) -> tuple[float, str]:
 def _stage(outputs: dict[str, str]) -> None:
     """Write every output to a temporary file, then rename all (nothing changes on error)."""
     staged = []
+    mask = os.umask(0o022)
+    os.umask(mask)
     try:
         for path, text in outputs.items():
             directory = os.path.dirname(os.path.abspath(path))
             fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.',
                                        suffix='.tmp', dir=directory)
             staged.append((tmp, path))
-            mask = os.umask(0o022)
-            os.umask(mask)
             os.fchmod(fd, 0o666 & ~mask)
             with os.fdopen(fd, 'w', encoding='utf-8', newline='') as fh:
                 fh.write(text)
