@@ -53,22 +53,21 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
 
 from boomerang_bringup.cli_support import OneLineArgumentParser
 from uwb_driver.anchors import load_anchors_yaml
 from uwb_driver.errors import TrajectoryError, UwbDriverError
+from uwb_driver.localize_cli import load_localizer_config
 from uwb_driver.virtual.trajectory import load_trajectory_csv
 
 if TYPE_CHECKING:  # the localization core (scipy, filterpy) is imported when a run needs it
     from uwb_driver import coverage
-    from uwb_driver.localization import LocalizerConfig
 
 PROG = 'uwb-coverage'
 
@@ -87,44 +86,43 @@ class CoverageCliError(UwbDriverError):
     """A problem with the command line's input or output (printed as one line)."""
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number > 0')
-    return value
+def _checked_number(convert: Callable[[str], Any], kind: str, ok: Callable[[Any], bool],
+                    requirement: str) -> Callable[[str], Any]:
+    """An argparse ``type``: ``convert`` the text, then refuse values for which ``ok`` fails.
+
+    Parameters
+    ----------
+    convert : callable
+        ``float`` or ``int``.
+    kind : str
+        What ``convert`` expects, for the message (``'a number'``, ``'an integer'``).
+    ok : callable
+        Whether a converted value is acceptable.
+    requirement : str
+        The rule, for the message (``'must be >= 1'``).
+
+    Returns
+    -------
+    callable
+        Text -> value, raising :class:`argparse.ArgumentTypeError` with a one-line message.
+    """
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not {kind}') from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f'{text!r} {requirement}')
+        return value
+    return parse
 
 
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number >= 0')
-    return value
-
-
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f'{text!r} must be finite')
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'{text!r} must be >= 1')
-    return value
+_positive_float = _checked_number(float, 'a number', lambda v: math.isfinite(v) and v > 0,
+                                  'must be a finite number > 0')
+_non_negative_float = _checked_number(float, 'a number', lambda v: math.isfinite(v) and v >= 0,
+                                      'must be a finite number >= 0')
+_finite_float = _checked_number(float, 'a number', math.isfinite, 'must be finite')
+_positive_int = _checked_number(int, 'an integer', lambda v: v >= 1, 'must be >= 1')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -192,25 +190,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ----------------------------------------------------------------------------- inputs
-def _load_config(path: Path | None) -> LocalizerConfig:
-    from uwb_driver.localization import LocalizerConfig
-
-    if path is None:
-        return LocalizerConfig()
-    try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise CoverageCliError(f'{path}: cannot read config: {exc.strerror or exc}') from None
-    except yaml.YAMLError:
-        raise CoverageCliError(f'{path}: malformed YAML') from None
-    except UnicodeDecodeError:
-        raise CoverageCliError(f'{path}: not UTF-8 text') from None
-    try:
-        return LocalizerConfig.from_mapping(doc or {})
-    except UwbDriverError as exc:  # name the file in the one-line message
-        raise CoverageCliError(f'{path}: {exc}') from None
-
-
 def read_flight_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Times [s] and positions [m] of a flight CSV with columns ``t_s,x_m,y_m,z_m``.
 
@@ -285,6 +264,10 @@ def simulate_default_flight(boomerang: str, throw: str, model: str
 
 
 # ----------------------------------------------------------------------------- outputs
+def _cannot_write(path: Path, exc: OSError) -> CoverageCliError:
+    return CoverageCliError(f'{path}: cannot write: {exc.strerror or exc}')
+
+
 def write_outputs_atomically(outputs: Sequence[tuple[Path, bytes]]) -> None:
     """Write every file via a temporary file beside it, renaming only when all are staged.
 
@@ -308,21 +291,18 @@ def write_outputs_atomically(outputs: Sequence[tuple[Path, bytes]]) -> None:
             try:
                 fd, tmp = tempfile.mkstemp(prefix='.' + path.name + '.', suffix='.tmp',
                                            dir=directory)
-            except OSError as exc:
-                raise CoverageCliError(f'{path}: cannot write: {exc.strerror or exc}') from None
-            staged.append((tmp, path))
-            try:
+                staged.append((tmp, path))
                 os.fchmod(fd, 0o666 & ~mask)
                 with os.fdopen(fd, 'wb') as fh:
                     fh.write(data)
             except OSError as exc:
-                raise CoverageCliError(f'{path}: cannot write: {exc.strerror or exc}') from None
+                raise _cannot_write(path, exc) from None
         while staged:
             tmp, path = staged[0]
             try:
                 os.replace(tmp, path)
             except OSError as exc:
-                raise CoverageCliError(f'{path}: cannot write: {exc.strerror or exc}') from None
+                raise _cannot_write(path, exc) from None
             staged.pop(0)
     finally:
         for tmp, _path in staged:
@@ -430,7 +410,7 @@ def compute(args: argparse.Namespace) -> CoverageReport:
         raise CoverageCliError(f'{args.anchors}: the anchor list is empty')
     ids = [a.id for a in anchor_set.anchors]
     anchors = np.array([a.position_m for a in anchor_set.anchors], dtype=float)
-    cfg = _load_config(args.config)
+    cfg = load_localizer_config(args.config, CoverageCliError)
     sigma = cfg.range_sigma_m if args.range_sigma_m is None else args.range_sigma_m
     if (args.max_anchors - 1) * args.range_spacing_s >= 1.0 / args.rate_hz:
         raise CoverageCliError(
@@ -536,14 +516,13 @@ def _pcrlb_stats(report: CoverageReport) -> dict:
     b = report.pcrlb
     sched = b.schedule
     w = b.worst_epoch
-    sig = np.sqrt(np.maximum(np.diagonal(b.position_covariance_m2, axis1=1, axis2=2), 0.0))
     finite_dop = b.epoch_pdop[np.isfinite(b.epoch_pdop)]
     return {
         'rms_rmse_bound_m': b.rms_rmse_bound_m,
         'median_rmse_bound_m': float(np.median(b.rmse_bound_m)),
         'p95_rmse_bound_m': float(np.percentile(b.rmse_bound_m, 95)),
         'max_rmse_bound_m': float(b.rmse_bound_m[w]),
-        'rms_sigma_xyz_m': np.sqrt(np.mean(sig**2, axis=0)),
+        'rms_sigma_xyz_m': np.sqrt(np.mean(b.sigma_xyz_m**2, axis=0)),
         'epochs': int(b.epoch_t_s.shape[0]),
         'ranges': int(np.count_nonzero(sched.anchor_index >= 0)),
         'flight_fraction_ge3': float(np.mean(sched.epoch_in_range_counts >= 3)),
@@ -573,10 +552,9 @@ def report_dict(report: CoverageReport) -> dict:
         ``field_volume``, ``pcrlb`` (with per-epoch ``series``) and ``slices``.
     """
     b = report.pcrlb
-    sig = np.sqrt(np.maximum(np.diagonal(b.position_covariance_m2, axis1=1, axis2=2), 0.0))
     pc = _pcrlb_stats(report)
     pc['series'] = {
-        't_s': b.epoch_t_s, 'rmse_bound_m': b.rmse_bound_m, 'sigma_xyz_m': sig,
+        't_s': b.epoch_t_s, 'rmse_bound_m': b.rmse_bound_m, 'sigma_xyz_m': b.sigma_xyz_m,
         'position_m': b.schedule.epoch_positions_m,
         'anchors_used': b.schedule.epoch_anchor_counts,
         'anchors_in_range': b.schedule.epoch_in_range_counts, 'pdop': b.epoch_pdop,

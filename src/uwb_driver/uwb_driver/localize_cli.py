@@ -60,7 +60,7 @@ import yaml
 from boomerang_bringup.cli_support import OneLineArgumentParser
 from uwb_driver.anchors import load_anchors_yaml
 from uwb_driver.errors import UwbDriverError
-from uwb_driver.ranges_csv import QUALITY_UNKNOWN, read_ranges_csv_counted
+from uwb_driver.ranges_csv import QUALITY_UNKNOWN, RangeRow, read_ranges_csv_counted
 
 if TYPE_CHECKING:  # the localization core (scipy, filterpy) is imported when a run needs it
     from uwb_driver.localization import LocalizerConfig, Track
@@ -111,14 +111,7 @@ def load_anchors(path: Path) -> dict[str, np.ndarray]:
     return {a.id: np.array(a.position_m, dtype=float) for a in anchor_set.anchors}
 
 
-def _read_csv(path: Path) -> tuple[list[tuple[int, str, str, float, int | None]],
-                                  dict[str, dict[str, int]]]:
-    read = read_ranges_csv_counted(path)
-    rows = [(r.stamp_ns, r.tag_id, r.anchor_id, r.range_m, r.quality) for r in read.rows]
-    return rows, read.rejected
-
-
-def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, int | None]]:
+def read_ranges_bag(path: Path, topic: str) -> list[RangeRow]:
     """Rows of every ``UwbRangeArray`` on ``topic`` of a rosbag2 directory (MCAP or SQLite)."""
     try:
         from rosbags.rosbag2 import Reader
@@ -150,7 +143,8 @@ def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, 
                 for r in msg.ranges:
                     stamp = int(r.stamp.sec) * 1_000_000_000 + int(r.stamp.nanosec)
                     q = None if int(r.quality) == QUALITY_UNKNOWN else int(r.quality)
-                    rows.append((stamp, r.tag_id or msg.tag_id, r.anchor_id, float(r.range_m), q))
+                    rows.append(RangeRow(stamp, r.tag_id or msg.tag_id, r.anchor_id,
+                                         float(r.range_m), q))
     except LocalizeCliError:
         raise
     except (ReaderError, SerdeError, ValueError, KeyError, OSError) as exc:
@@ -158,7 +152,7 @@ def read_ranges_bag(path: Path, topic: str) -> list[tuple[int, str, str, float, 
     return rows
 
 
-def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str,
+def select_tag(rows: Sequence[RangeRow], tag_id: str | None, source: str,
                rejected: Mapping[str, Mapping[str, int]] | None = None) -> RangeLog:
     """Keep one tag's rows (the only one, or ``tag_id``).
 
@@ -166,7 +160,7 @@ def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str,
     ranges of their tag.
     """
     rejected = rejected or {}
-    tags = Counter(r[1] for r in rows)
+    tags = Counter(r.tag_id for r in rows)
     for tag, reasons in rejected.items():
         tags[tag] += sum(reasons.values())
     if not tags:
@@ -178,13 +172,13 @@ def select_tag(rows: Sequence[tuple], tag_id: str | None, source: str,
         tag_id = next(iter(tags))
     elif tag_id not in tags:
         raise LocalizeCliError(f'{source}: no ranges of tag {tag_id!r}')
-    sel = [r for r in rows if r[1] == tag_id]
+    sel = [r for r in rows if r.tag_id == tag_id]
     return RangeLog(
         tag_id=tag_id,
-        stamps_ns=[r[0] for r in sel],
-        anchor_ids=[r[2] for r in sel],
-        ranges_m=[r[3] for r in sel],
-        quality=[r[4] for r in sel],
+        stamps_ns=[r.stamp_ns for r in sel],
+        anchor_ids=[r.anchor_id for r in sel],
+        ranges_m=[r.range_m for r in sel],
+        quality=[r.quality for r in sel],
         read_rejections=dict(rejected.get(tag_id, {})),
     )
 
@@ -241,7 +235,31 @@ def tum_text(track: Track) -> str:
     return '\n'.join(lines) + ('\n' if lines else '')
 
 
-def _load_config(path: Path | None) -> LocalizerConfig:
+def load_localizer_config(path: Path | None,
+                          error: type[UwbDriverError] = LocalizeCliError) -> LocalizerConfig:
+    """Read the ``--config`` file of ``uwb-localize`` and ``uwb-coverage``.
+
+    The localization core (scipy, filterpy) is imported here, when a run needs it.
+
+    Parameters
+    ----------
+    path : pathlib.Path or None
+        YAML mapping of :class:`~uwb_driver.localization.LocalizerConfig` fields; ``None``
+        gives the defaults.
+    error : type of UwbDriverError
+        The exception raised (the calling command's own error).
+
+    Returns
+    -------
+    LocalizerConfig
+        The settings.
+
+    Raises
+    ------
+    UwbDriverError
+        ``error``, with a one-line message naming the file, when it cannot be read, is not
+        UTF-8 YAML or holds a bad setting.
+    """
     from uwb_driver.localization import LocalizerConfig
 
     if path is None:
@@ -249,15 +267,15 @@ def _load_config(path: Path | None) -> LocalizerConfig:
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
-        raise LocalizeCliError(f'{path}: cannot read config: {exc.strerror}') from exc
-    except yaml.YAMLError as exc:
-        raise LocalizeCliError(f'{path}: malformed YAML') from exc
+        raise error(f'{path}: cannot read config: {exc.strerror or exc}') from None
+    except yaml.YAMLError:
+        raise error(f'{path}: malformed YAML') from None
     except UnicodeDecodeError:
-        raise LocalizeCliError(f'{path}: not UTF-8 text') from None
+        raise error(f'{path}: not UTF-8 text') from None
     try:
         return LocalizerConfig.from_mapping(doc or {})
     except UwbDriverError as exc:  # name the file in the one-line message
-        raise LocalizeCliError(f'{path}: {exc}') from None
+        raise error(f'{path}: {exc}') from None
 
 
 def _counts(c: dict) -> str:
@@ -300,7 +318,7 @@ def run(args: argparse.Namespace) -> str:
     from uwb_driver.localization import run_filter, run_per_epoch_ls
 
     anchors = load_anchors(args.anchors)
-    cfg = _load_config(args.config)
+    cfg = load_localizer_config(args.config)
     changes: dict = {'backward_reset_s': None}
     if args.max_range_m is not None:
         changes['max_range_m'] = args.max_range_m
@@ -309,8 +327,8 @@ def run(args: argparse.Namespace) -> str:
     cfg = cfg.replace(**changes)
     rejected_on_read: dict[str, dict[str, int]] = {}
     if args.ranges is not None:
-        rows, rejected_on_read = _read_csv(args.ranges)
-        source = str(args.ranges)
+        read = read_ranges_csv_counted(args.ranges)
+        rows, rejected_on_read, source = read.rows, read.rejected, str(args.ranges)
     else:
         if not args.bag.is_dir():
             raise LocalizeCliError(f'{args.bag}: not a rosbag2 directory')
