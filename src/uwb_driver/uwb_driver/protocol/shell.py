@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .records import (
@@ -223,30 +224,26 @@ def _parse_lec(segment: str, stamp_ns: int, tag_id: str | None, raw: str,
             values = [_dec(t) for t in group[1:]] if ok else []
             if ok and all(v is not None for v in values):
                 anchor_id = group[0].upper()
-                out.anchors.setdefault(anchor_id, (values[0], values[1], values[2]))
+                xyz = (values[0], values[1], values[2])
+                out.anchors.setdefault(anchor_id, xyz)
                 if anchor_id in seen:
                     reasons.append('duplicate_anchor')
                 elif _range_ok(values[3], reasons):
                     seen.add(anchor_id)
-                    ranges.append(AnchorRange(anchor_id, (values[0], values[1], values[2]),
-                                              values[3], None))
+                    ranges.append(AnchorRange(anchor_id, xyz, values[3], None))
                 i += 6
                 continue
-            reasons.append('malformed_anchor_group')
-            i += 1
-            while i < n and not (_AN_RE.match(tokens[i]) or tokens[i] == 'POS'):
-                i += 1
-            continue
-        if tok == 'POS':
+        elif tok == 'POS':
             pos_state, position = _position(tokens[i + 1:i + 5])
             if pos_state == 'bad':
                 reasons.append('malformed_position')
             if i + 5 < n:
                 reasons.append('trailing_garbage')
             break
-        if tok.strip() == '':
+        elif tok.strip() == '':
             i += 1
             continue
+        # a malformed group or a stray token: resume at the next AN/POS token
         reasons.append('malformed_anchor_group')
         i += 1
         while i < n and not (_AN_RE.match(tokens[i]) or tokens[i] == 'POS'):
@@ -282,15 +279,13 @@ def _parse_les(text: str, stamp_ns: int, tag_id: str | None, raw: str,
         if m is not None:
             anchor_id = m.group(1).upper()
             range_m = float(m.group(5))
-            out.anchors.setdefault(
-                anchor_id, (float(m.group(2)), float(m.group(3)), float(m.group(4))))
+            xyz = (float(m.group(2)), float(m.group(3)), float(m.group(4)))
+            out.anchors.setdefault(anchor_id, xyz)
             if anchor_id in seen:
                 reasons.append('duplicate_anchor')
             elif _range_ok(range_m, reasons):
                 seen.add(anchor_id)
-                ranges.append(AnchorRange(
-                    anchor_id, (float(m.group(2)), float(m.group(3)), float(m.group(4))),
-                    range_m, None))
+                ranges.append(AnchorRange(anchor_id, xyz, range_m, None))
             continue
         m = _LE_US_RE.match(tok)
         if m is not None:
@@ -316,30 +311,28 @@ def _parse_les(text: str, stamp_ns: int, tag_id: str | None, raw: str,
 def _parse_lep(segment: str, stamp_ns: int, tag_id: str | None, raw: str,
                out: ShellLineResult) -> EpochRecord | None:
     tokens = segment.split(',')[1:]
-    if len(tokens) == 4:
-        state, position = _position(tokens)
-        if state == 'nofix':
-            out.stats.append('no_fix')
-            return None
-        if state == 'bad':
-            out.reasons.append('malformed_position')
-            return None
-        return EpochRecord(stamp_ns, SOURCE_LEP, tag_id, (), position, raw)
-    if len(tokens) in (6, 7) and tokens[0].isdigit() and _HEX4_RE.match(tokens[1]):
-        if len(tokens) == 7 and not _HEX_FLAGS_RE.match(tokens[6]):
-            out.reasons.append('malformed_position')
-            return None
-        state, position = _position(tokens[2:6])
-        if state == 'nofix':
-            out.stats.append('no_fix')
-            return None
-        if state == 'bad':
-            out.reasons.append('malformed_position')
-            return None
-        return EpochRecord(stamp_ns, SOURCE_LISTENER, tokens[1].upper(), (), position, raw,
-                           listener_index=int(tokens[0]))
-    out.reasons.append('malformed_position')
-    return None
+    listener_index = None
+    if len(tokens) == 4:  # tag: POS,x,y,z,qf
+        source = SOURCE_LEP
+    elif (len(tokens) in (6, 7) and tokens[0].isdigit() and _HEX4_RE.match(tokens[1])
+          and (len(tokens) == 6 or _HEX_FLAGS_RE.match(tokens[6]))):
+        # listener: POS,index,tag,x,y,z,qf[,xHH]
+        source = SOURCE_LISTENER
+        listener_index = int(tokens[0])
+        tag_id = tokens[1].upper()
+        tokens = tokens[2:6]
+    else:
+        out.reasons.append('malformed_position')
+        return None
+    state, position = _position(tokens)
+    if state == 'nofix':
+        out.stats.append('no_fix')
+        return None
+    if state == 'bad':
+        out.reasons.append('malformed_position')
+        return None
+    return EpochRecord(stamp_ns, source, tag_id, (), position, raw,
+                       listener_index=listener_index)
 
 
 def _parse_info(text: str, out: ShellLineResult) -> None:
@@ -366,10 +359,23 @@ def _parse_info(text: str, out: ShellLineResult) -> None:
             out.anchors[anchor_id] = xyz
 
 
-def _split_keep(text: str, marker: str) -> list[str]:
-    """Split ``text`` before every occurrence of ``marker`` (dropping what precedes the first)."""
+def _parse_reports(text: str, marker: str,
+                   parse: Callable[..., EpochRecord | None], stamp_ns: int,
+                   tag_id: str | None, raw: str, out: ShellLineResult) -> None:
+    """Parse each ``marker`` report of ``text`` (which holds at least one) with ``parse``.
+
+    Text before the first ``marker`` is dropped (stat ``echo_prefix``); more than one report
+    means lost line ends (stat ``glued_lines``).
+    """
     parts = text.split(marker)
-    return [marker + p for p in parts[1:]]
+    if parts[0]:
+        out.stats.append('echo_prefix')
+    if len(parts) > 2:
+        out.stats.append('glued_lines')
+    for part in parts[1:]:
+        rec = parse(marker + part, stamp_ns, tag_id, raw, out)
+        if rec is not None:
+            out.records.append(rec)
 
 
 def parse_shell_line(line: str, stamp_ns: int, tag_id: str | None = None) -> ShellLineResult:
@@ -397,16 +403,7 @@ def parse_shell_line(line: str, stamp_ns: int, tag_id: str | None = None) -> She
     if '\ufffd' in text:
         out.stats.append('non_ascii')
     if 'DIST,' in text:
-        start = text.index('DIST,')
-        if start > 0:
-            out.stats.append('echo_prefix')
-        segments = _split_keep(text[start:], 'DIST,')
-        if len(segments) > 1:
-            out.stats.append('glued_lines')
-        for seg in segments:
-            rec = _parse_lec(seg, stamp_ns, tag_id, raw, out)
-            if rec is not None:
-                out.records.append(rec)
+        _parse_reports(text, 'DIST,', _parse_lec, stamp_ns, tag_id, raw, out)
     elif _INFO_RE.search(text):
         out.kind = 'info'
         _parse_info(text, out)
@@ -418,16 +415,7 @@ def parse_shell_line(line: str, stamp_ns: int, tag_id: str | None = None) -> She
     elif _FRAGMENT_RE.search(text):
         out.reasons.append('truncated_line')
     elif 'POS,' in text:
-        start = text.index('POS,')
-        if start > 0:
-            out.stats.append('echo_prefix')
-        segments = _split_keep(text[start:], 'POS,')
-        if len(segments) > 1:
-            out.stats.append('glued_lines')
-        for seg in segments:
-            rec = _parse_lep(seg, stamp_ns, tag_id, raw, out)
-            if rec is not None:
-                out.records.append(rec)
+        _parse_reports(text, 'POS,', _parse_lep, stamp_ns, tag_id, raw, out)
         if not out.records and not out.reasons:
             out.kind = 'ignored'  # a position report without a fix
             return out
