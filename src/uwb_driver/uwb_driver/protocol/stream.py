@@ -175,11 +175,10 @@ class StreamParser(_Counters):
             end = m.start() if m is not None else n
             piece = data[pos:end]
             if piece:
-                if not self._buf or _BLANK.match(self._buf):
-                    if not _BLANK.match(piece):
-                        self._buf_stamp_ns = stamp_ns
-                    elif self._buf_stamp_ns is None:
-                        self._buf_stamp_ns = stamp_ns
+                # a line is stamped by its first non-prompt piece (a waiting prompt is not)
+                if ((not self._buf or _BLANK.match(self._buf))
+                        and (not _BLANK.match(piece) or self._buf_stamp_ns is None)):
+                    self._buf_stamp_ns = stamp_ns
                 if not self._discarding:
                     self._buf += piece
                     if len(self._buf) > self._max_line_bytes:
@@ -345,12 +344,11 @@ class TlvStreamParser(_Counters):
 
     def _frame_end(self, b: bytearray, i: int, final: bool) -> tuple[str, int]:
         """Return ('wait'|'done'|'truncated', end) for the TLV at ``i``, needing its full size."""
-        if i + 2 > len(b):
-            return ('truncated' if final else 'wait'), i
-        end = i + 2 + b[i + 1]
-        if end > len(b):
-            return ('truncated' if final else 'wait'), i
-        return 'done', end
+        if i + 2 <= len(b):
+            end = i + 2 + b[i + 1]
+            if end <= len(b):
+                return 'done', end
+        return ('truncated' if final else 'wait'), i
 
     def _reply_end(self, b: bytearray, final: bool) -> tuple[str, int]:
         """Find the end of the OK reply at the start of ``b`` (status TLV already checked)."""
@@ -372,10 +370,7 @@ class TlvStreamParser(_Counters):
                 return ('done' if final else 'wait'), i
             t = b[i]
         if t in (tlv.TYPE_DISTANCES_TAG, tlv.TYPE_DISTANCES_ANCHOR, tlv.TYPE_UPD_RATE):
-            state, end = self._frame_end(b, i, final)
-            if state != 'done':
-                return state, i
-            return 'done', end
+            return self._frame_end(b, i, final)
         return 'done', i
 
     def _parse(self, final: bool, stamp_ns: int) -> list[LineEvent]:
