@@ -45,6 +45,11 @@ __all__ = ['DeviceMode', 'SessionState', 'ShellSession', 'detect_mode']
 SHELL_TARGETS = ('lec', 'les', 'lep')
 _STATUS_RE = re.compile(rb'\x40\x01[\x00-\x05]')
 _EOL = re.compile(rb'[\r\n]+')
+_BANNER = BANNER_PREFIX.encode()
+
+
+def _has_prompt(data: bytes) -> bool:
+    return b'dwm>' in data or _BANNER in data
 
 
 class DeviceMode(str, enum.Enum):
@@ -83,7 +88,7 @@ def detect_mode(data: bytes) -> DeviceMode:
         ``SHELL`` for a prompt, banner or stream line; ``BINARY`` for a ``40 01 <err>`` status
         (the reply binary mode gives to text is ``40 01 01``); else ``UNKNOWN``.
     """
-    if b'dwm>' in data or BANNER_PREFIX.encode() in data:
+    if _has_prompt(data):
         return DeviceMode.SHELL
     text = data.decode('ascii', errors='replace')
     if any(classify_stream(line) for line in text.splitlines()):
@@ -203,7 +208,7 @@ class ShellSession:
         """
         if self.state in (SessionState.IDLE, SessionState.CLOSED) or not data:
             return b''
-        prompt = b'dwm>' in data or BANNER_PREFIX.encode() in data
+        prompt = _has_prompt(data)
         if _STATUS_RE.search(data) and self.target == 'binary':
             self.mode = DeviceMode.BINARY
             self._last_reply_ns = now_ns
@@ -211,14 +216,14 @@ class ShellSession:
                 self.state = SessionState.BINARY_READY
                 self._deadline_ns = now_ns
         seen = self._scan_lines(data, now_ns)
-        if prompt or seen:
+        shell = prompt or bool(seen)
+        if shell:
             self.mode = DeviceMode.SHELL
         if self.target == 'binary':
-            if (prompt or seen) and self.state in (SessionState.PROBING_BINARY,
-                                                   SessionState.BINARY_READY):
+            if shell and self.state in (SessionState.PROBING_BINARY, SessionState.BINARY_READY):
                 return self._leave(now_ns)
             return b''
-        if self.state == SessionState.ENTERING_SHELL and (prompt or seen):
+        if self.state == SessionState.ENTERING_SHELL and shell:
             self.state = SessionState.SETTLING
             self._deadline_ns = now_ns + self._settle_ns
         if self.state == SessionState.STARTING_STREAM and self.target in seen:
@@ -239,9 +244,10 @@ class ShellSession:
             What to write now (often empty).
         """
         st = self.state
-        if st == SessionState.ENTERING_SHELL and now_ns >= self._deadline_ns:
+        due = now_ns >= self._deadline_ns
+        if st == SessionState.ENTERING_SHELL and due:
             return self._enter(now_ns)
-        if st == SessionState.SETTLING and now_ns >= self._deadline_ns:
+        if st == SessionState.SETTLING and due:
             for other in sorted(self.streams_on - {self.target}):
                 self._queue.append(other.encode() + b'\r')
                 self.streams_on.discard(other)
@@ -249,22 +255,22 @@ class ShellSession:
                 self.state = SessionState.STREAMING
             else:
                 self._toggle_target(now_ns)
-        elif st == SessionState.STARTING_STREAM and now_ns >= self._deadline_ns:
+        elif st == SessionState.STARTING_STREAM and due:
             self._toggle_target(now_ns)
         elif st == SessionState.STREAMING:
             last = self._last_target_ns
             if last is None or now_ns - last >= self._stream_timeout_ns:
                 self.streams_on.discard(self.target)
                 return self._enter(now_ns)
-        elif st == SessionState.PROBING_BINARY and now_ns >= self._deadline_ns:
+        elif st == SessionState.PROBING_BINARY and due:
             return self._leave(now_ns)
-        elif st == SessionState.LEAVING_SHELL and now_ns >= self._deadline_ns:
+        elif st == SessionState.LEAVING_SHELL and due:
             return self._probe(now_ns)
         elif st == SessionState.BINARY_READY:
             last = self._last_reply_ns
             if last is not None and now_ns - last >= self._reply_timeout_ns:
                 return self._probe(now_ns)
-            if now_ns >= self._deadline_ns:
+            if due:
                 self._deadline_ns = max(self._deadline_ns + self._poll_ns, now_ns)
                 self.expected_reply = tlv.CMD_LOC_GET
                 return tlv.request_loc_get()
