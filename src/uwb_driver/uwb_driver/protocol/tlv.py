@@ -76,6 +76,7 @@ ERROR_NAMES = {
 _POS = struct.Struct('<iiiB')
 _TAG_DIST = struct.Struct('<HIBiiiB')
 _ANCHOR_DIST = struct.Struct('<QIB')
+_RATE = struct.Struct('<HH')
 
 
 def error_reason(code: int) -> str:
@@ -181,7 +182,7 @@ def request_upd_rate_set(moving_100ms: int, stationary_100ms: int) -> bytes:
     for name, value in (('moving', moving_100ms), ('stationary', stationary_100ms)):
         if not 1 <= value <= 0xFFFF:
             raise ProtocolError(f'{name} update period {value} out of range 1-65535 (x 100 ms)')
-    return encode_tlv(CMD_UPD_RATE_SET, struct.pack('<HH', moving_100ms, stationary_100ms))
+    return encode_tlv(CMD_UPD_RATE_SET, _RATE.pack(moving_100ms, stationary_100ms))
 
 
 def _mm(value_m: float) -> int:
@@ -259,7 +260,7 @@ def encode_loc_get_reply(position: DevicePosition | None, ranges: Sequence[Ancho
 def encode_upd_rate_get_reply(moving_100ms: int, stationary_100ms: int) -> bytes:
     """Encode a ``dwm_upd_rate_get`` reply (``40 01 00 46 04 <u16> <u16>``)."""
     return encode_error_reply(0) + encode_tlv(
-        TYPE_UPD_RATE, struct.pack('<HH', moving_100ms, stationary_100ms))
+        TYPE_UPD_RATE, _RATE.pack(moving_100ms, stationary_100ms))
 
 
 @dataclass(frozen=True, slots=True)
@@ -374,8 +375,8 @@ def decode_reply(data: bytes) -> TlvReply:
             ranges, zeros = _decode_distances(type_, value)
             has_distances = True
             anchor_node = type_ == TYPE_DISTANCES_ANCHOR
-        elif type_ == TYPE_UPD_RATE and rate is None and len(value) == 4:
-            rate = struct.unpack('<HH', value)
+        elif type_ == TYPE_UPD_RATE and rate is None and len(value) == _RATE.size:
+            rate = _RATE.unpack(value)
         else:
             raise ProtocolError(f'unexpected TLV 0x{type_:02X} ({len(value)} bytes) in reply')
     return TlvReply(code, position, tuple(ranges), zeros, has_position, has_distances,
