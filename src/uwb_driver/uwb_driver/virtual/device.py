@@ -58,7 +58,9 @@ _HELP = (b'Usage: <command> [arg0] [arg1]\r\n'
          b'** Command group: API **\r\n'
          b'la         Show AN list\r\n'
          b'si         System info\r\n')
-_KNOWN_COMMANDS = (tlv.CMD_POS_GET, tlv.CMD_UPD_RATE_SET, tlv.CMD_UPD_RATE_GET, tlv.CMD_LOC_GET)
+#: Value length of each request answered; another length gets ``40 01 03``.
+_REQUEST_LENGTH = {tlv.CMD_POS_GET: 0, tlv.CMD_UPD_RATE_SET: 4, tlv.CMD_UPD_RATE_GET: 0,
+                   tlv.CMD_LOC_GET: 0}
 _STREAM_ORDER = ('lec', 'les', 'lep')
 
 
@@ -152,6 +154,10 @@ class VirtualDwm1001:
     def rate_hz(self) -> float:
         """Current update rate [Hz]."""
         return 1.0 / self._period_s
+
+    @property
+    def _period_100ms(self) -> int:
+        return max(1, round(self._period_s * 10))
 
     @property
     def _next_epoch_s(self) -> float:
@@ -279,7 +285,7 @@ class VirtualDwm1001:
                     return rest
                 self._last_cr_s = now_s
                 continue
-            if first in _KNOWN_COMMANDS:
+            if first in _REQUEST_LENGTH:
                 if len(b) < 2 or len(b) < 2 + b[1]:
                     return b''  # wait for the rest (or the frame timeout)
                 frame = bytes(b[:2 + b[1]])
@@ -301,25 +307,19 @@ class VirtualDwm1001:
 
     def _answer(self, frame: bytes) -> bytes:
         cmd, length, value = frame[0], frame[1], frame[2:]
+        if length != _REQUEST_LENGTH[cmd]:
+            return tlv.encode_error_reply(3)
         epoch = self.latest
         position: DevicePosition | None = epoch.position if epoch is not None else None
         if cmd == tlv.CMD_POS_GET:
-            if length != 0:
-                return tlv.encode_error_reply(3)
             return tlv.encode_pos_get_reply(position)
         if cmd == tlv.CMD_LOC_GET:
-            if length != 0:
-                return tlv.encode_error_reply(3)
             ranges = epoch.ranges if epoch is not None else ()
             return tlv.encode_loc_get_reply(position, ranges)
         if cmd == tlv.CMD_UPD_RATE_GET:
-            if length != 0:
-                return tlv.encode_error_reply(3)
-            period = max(1, round(self._period_s * 10))
+            period = self._period_100ms
             return tlv.encode_upd_rate_get_reply(period, period)
         # dwm_upd_rate_set
-        if length != 4:
-            return tlv.encode_error_reply(3)
         moving, _stationary = struct.unpack('<HH', value)
         if moving < 1:
             return tlv.encode_error_reply(3)
@@ -358,7 +358,7 @@ class VirtualDwm1001:
             self._last_cr_s = None
             return
         elif command == 'si':
-            period = max(1, round(self._period_s * 10))
+            period = self._period_100ms
             mode = 'tn (act,twr,np,le)' if self.role == 'tag' else 'tn (pasv,np,nole)'
             ts = self._stamp(now_s)
             for text in (
